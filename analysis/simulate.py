@@ -76,7 +76,7 @@ def to_dataset(model: CompiledModel, times, X, Z, Y, attrs: Mapping | None = Non
 
 
 def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int = 1, *,
-             x0=None, z0=None, inputs: InputSpec = None, p=None, chunk: int = 1000, decimate: int = 1,
+             x0=None, z0=None, inputs: InputSpec = None, p=None, chunk: int = 4000, decimate: int = 1,
              check: Callable[[np.ndarray, np.ndarray, np.ndarray], str | tuple[str, int] | None] | None = None,
              checkpoint: str | os.PathLike | None = None, progress: bool = False,
              attrs: Mapping | None = None, outputs: list[str] | None = None) -> xr.Dataset:

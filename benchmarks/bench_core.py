@@ -6,7 +6,7 @@ CasADi rhs.  Prints real-time factors (simulated s per wall s) and ratios to (d)
 Targets: (a) >= 1000 x real time and >= 50 x faster than (d).
 (b)-(d) run a shorter span and are scaled: their cost is linear in simulated time.
 The states are recorded every 2 ms (every 4th step) by (a) and (b), no outputs; (c) and (d)
-report on the same 2 ms grid.
+report on the same 2 ms grid.  Each time is the best of three runs.
 """
 from __future__ import annotations
 
@@ -27,10 +27,14 @@ def build():
     return model, x0
 
 
-def timed(fn):
-    start = time.perf_counter()
-    fn()
-    return time.perf_counter() - start
+def timed(fn, repeats: int = 3):
+    """Best wall time of ``repeats`` runs (the usual timeit rule: noise only adds)."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - start)
+    return best
 
 
 def main() -> None:
@@ -38,7 +42,7 @@ def main() -> None:
     vm = model.flat.compile(jit=False)
     print(f"model: {model.nx} states, dt = {DT * 1e3} ms")
     t0 = time.perf_counter()
-    simulate(model, 1.0, DT, x0=x0, decimate=4, outputs=[])  # builds the stepper of 1000-sample chunks
+    simulate(model, 1.0, DT, x0=x0, decimate=4, outputs=[])  # builds (or loads) the native stepper
     print(f"compile (JIT, once, cached on disk afterwards): {time.perf_counter() - t0:.2f} s")
     simulate(vm, 1.0, DT, x0=x0, decimate=4, outputs=[])
     rows = {}

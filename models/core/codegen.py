@@ -6,6 +6,11 @@ library lives in an on-disk cache (``$RAILSTAB_CACHE``, default
 ``~/.cache/railstab``), so a second process that builds the same model loads it
 instead of compiling.  Without a C compiler the Function runs on CasADi's virtual
 machine, and a warning says so once.
+
+A time step compiles with its own driver loop (:func:`jit_stepper`): the step is applied
+n times in C, each result written straight into its column of the output, so a chunk of
+any length costs one call and no copies.  ``-fno-semantic-interposition`` lets the
+compiler inline CasADi's small helpers (casadi_sq, casadi_fmax) that are global symbols.
 """
 from __future__ import annotations
 
@@ -23,7 +28,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fno-math-errno")
+FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fno-math-errno", "-fno-semantic-interposition")
 
 
 @lru_cache(maxsize=1)
@@ -56,7 +61,8 @@ def c_compiler() -> str | None:
 _warned = False
 
 
-def _warn_no_compiler() -> None:
+def warn_no_compiler() -> None:
+    """Say once that there is no C compiler and the virtual machine runs instead."""
     global _warned
     if not _warned:
         warnings.warn("railstab: no C compiler found; running on the CasADi virtual machine (slower)",
@@ -67,11 +73,10 @@ def _warn_no_compiler() -> None:
 class NativeFunction:
     """A compiled Function called through ctypes on numpy arrays: no DM conversion, the
     results are written straight into numpy buffers (dense inputs and outputs in column-
-    major order, the CasADi convention).  ``symbolic`` is the same library as a CasADi
-    external, for use inside expressions."""
+    major order, the CasADi convention)."""
 
     def __init__(self, fun: ca.Function, lib_path: Path):
-        self.symbolic = ca.external(fun.name(), str(lib_path))
+        self._name = fun.name()
         self._lib = ctypes.CDLL(str(lib_path))
         name = fun.name()
         self._eval = getattr(self._lib, name)
@@ -90,7 +95,7 @@ class NativeFunction:
         self._w = np.zeros(max(n_w, 1), dtype=np.float64)
 
     def name(self) -> str:
-        return self.symbolic.name()
+        return self._name
 
     def __call__(self, *args):
         inputs = []
@@ -110,17 +115,10 @@ class NativeFunction:
         return outputs[0] if len(outputs) == 1 else tuple(outputs)
 
 
-def jit(fun: ca.Function):
-    """``fun`` compiled to native code (cached on disk) as a :class:`NativeFunction`, or
-    ``fun`` itself without a compiler."""
+def _library(name: str, source: str) -> Path:
+    """The shared library built from ``source`` (cached on disk by a hash of the source,
+    the CasADi version, the flags and the processor)."""
     cc = c_compiler()
-    if cc is None:
-        _warn_no_compiler()
-        return fun
-    name = fun.name()
-    cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-    cg.add(fun)
-    source = cg.dump()
     key = hashlib.sha256("\n".join((ca.__version__, " ".join(FLAGS), cpu_identity(), source)).encode()).hexdigest()[:20]
     lib = cache_dir() / f"{name}_{key}.so"
     if not lib.exists():
@@ -132,4 +130,80 @@ def jit(fun: ca.Function):
             if result.returncode != 0:
                 raise RuntimeError(f"C compilation of {name} failed:\n{result.stderr[-2000:]}")
             os.replace(out, lib)  # atomic: concurrent builders never see a partial library
-    return NativeFunction(fun, lib)
+    return lib
+
+
+def _source(fun: ca.Function) -> str:
+    cg = ca.CodeGenerator(f"{fun.name()}.c", {"with_header": False})
+    cg.add(fun)
+    return cg.dump()
+
+
+def jit(fun: ca.Function):
+    """``fun`` compiled to native code (cached on disk) as a :class:`NativeFunction`, or
+    ``fun`` itself without a compiler."""
+    if c_compiler() is None:
+        warn_no_compiler()
+        return fun
+    return NativeFunction(fun, _library(fun.name(), _source(fun)))
+
+
+_DRIVER = """
+/* railstab: the step applied n times, column k of XZ = step(column k-1, U[:, k], p) */
+CASADI_SYMBOL_EXPORT int {name}_run(const casadi_real* xz0, const casadi_real* U, const casadi_real* p,
+                                    casadi_real* XZ, casadi_int n, casadi_int* iw, casadi_real* w) {{
+  const casadi_real* arg[{n_arg}];
+  casadi_real* res[{n_res}];
+  const casadi_real* previous = xz0;
+  casadi_int k;
+  for (k = 0; k < n; ++k) {{
+    arg[0] = previous; arg[1] = U + k * {nu}; arg[2] = p;
+    res[0] = XZ + k * {nxz};
+    if ({name}(arg, res, iw, w, 0)) return 1;
+    previous = res[0];
+  }}
+  return 0;
+}}
+"""
+
+
+class NativeStepper:
+    """A step Function (xz, u, p) -> xz_next compiled with a C loop over samples:
+    ``stepper(xz0, U, p)`` returns XZ, column k the state after sample k, for U of any
+    number of columns (inputs held over each sample)."""
+
+    def __init__(self, step: ca.Function, lib_path: Path):
+        self._name = step.name()
+        self._lib = ctypes.CDLL(str(lib_path))
+        self._run = getattr(self._lib, f"{self._name}_run")
+        self._run.restype = ctypes.c_int
+        self._run.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_longlong] + [ctypes.c_void_p] * 2
+        self.nxz, self.nu, self.np = (step.size1_in(i) for i in range(3))
+        self._iw = np.zeros(max(step.sz_iw(), 1), dtype=np.int64)
+        self._w = np.zeros(max(step.sz_w(), 1), dtype=np.float64)
+
+    def name(self) -> str:
+        return self._name
+
+    def __call__(self, xz0, U, p) -> np.ndarray:
+        xz0 = np.ascontiguousarray(xz0, dtype=np.float64).ravel()
+        p = np.ascontiguousarray(p, dtype=np.float64).ravel()
+        U = np.asfortranarray(U, dtype=np.float64)
+        if xz0.size != self.nxz or p.size != self.np or U.ndim != 2 or U.shape[0] != self.nu:
+            raise ValueError(f"{self._name}: expected xz0 of {self.nxz}, U of {self.nu} rows, p of {self.np}; "
+                             f"got {xz0.size}, {U.shape}, {p.size}")
+        n = U.shape[1]
+        XZ = np.empty((self.nxz, n), order="F")
+        if self._run(xz0.ctypes.data, U.ctypes.data, p.ctypes.data, XZ.ctypes.data, n,
+                     self._iw.ctypes.data, self._w.ctypes.data):
+            raise RuntimeError(f"{self._name}: evaluation failed")
+        return XZ
+
+
+def jit_stepper(step: ca.Function) -> NativeStepper:
+    """``step`` (xz, u, p) -> xz_next with its C driver loop, compiled and cached (the
+    caller checks for a C compiler first)."""
+    name = step.name()
+    driver = _DRIVER.format(name=name, n_arg=max(step.sz_arg(), 1), n_res=max(step.sz_res(), 1),
+                            nu=step.size1_in(1), nxz=step.size1_in(0))
+    return NativeStepper(step, _library(name, _source(step) + driver))

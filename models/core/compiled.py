@@ -152,25 +152,31 @@ class CompiledModel:
         return tuple(np.asarray(m) for m in self.jacobians(*self._args(x, z, u, p)))
 
     # -- time stepping -------------------------------------------------------------------------
-    def stepper(self, Ts: float, substeps: int = 1, chunk: int = 1) -> ca.Function:
-        """Compiled advance over ``chunk`` sample periods: (xz0, U, p) -> XZ, U of shape
-        (nu, chunk) (zero-order hold), XZ the continuous states after each sample above
-        the discrete states held during it.  Native code when ``jit`` is set.  A model
-        that declares its longest stable step (option ``max_step``, s) gets at least
-        ceil(Ts / max_step) sub-steps."""
+    def stepper(self, Ts: float, substeps: int = 1, chunk: int = 1):
+        """Compiled advance over sample periods: (xz0, U, p) -> XZ, U of shape (nu, n)
+        (inputs held over each sample), XZ the continuous states after each sample above
+        the discrete states held during it.  With ``jit``: native code with a C loop over
+        the samples, any n; on the virtual machine: the step mapped (``mapaccum``) over
+        n = ``chunk`` samples.  A model that declares its longest stable step (option
+        ``max_step``, s) gets at least ceil(Ts / max_step) sub-steps."""
         max_step = self.flat.options.get("max_step")
         if max_step:
             substeps = max(int(substeps), math.ceil(Ts / max_step - 1e-9))
-        key = ("step", float(Ts), int(substeps), int(chunk))
+        native = self.jit and codegen.c_compiler() is not None
+        key = ("step", float(Ts), int(substeps)) + (() if native else (int(chunk),))
         functions = self.kernel.functions
         if key not in functions:
-            step = sampled_step(self.f, self.g, self.nx, self.nz, self.nu, self.np, Ts, substeps)
-            xz = ca.MX.sym("xz", self.nx + self.nz)
-            U = ca.MX.sym("U", self.nu, chunk)
-            p = ca.MX.sym("p", self.np)
-            XZ = step(xz, U, p) if chunk == 1 else step.mapaccum("accumulate", chunk)(xz, U, ca.repmat(p, 1, chunk))
-            fun = ca.Function(f"{_cname(self.name)}_chunk{chunk}", [xz, U, p], [XZ], ["xz", "U", "p"], ["XZ"])
-            functions[key] = self._native(fun)
+            step = sampled_step(self.f, self.g, self.nx, self.nz, self.nu, self.np, Ts, substeps,
+                                name=f"{_cname(self.name)}_step")
+            if native:
+                self.kernel.build_count += 1
+                functions[key] = codegen.jit_stepper(step)
+            else:
+                if self.jit:
+                    codegen.warn_no_compiler()
+                xz, U, p = ca.MX.sym("xz", self.nx + self.nz), ca.MX.sym("U", self.nu, chunk), ca.MX.sym("p", self.np)
+                XZ = step(xz, U, p) if chunk == 1 else step.mapaccum("accumulate", chunk)(xz, U, ca.repmat(p, 1, chunk))
+                functions[key] = ca.Function(f"{_cname(self.name)}_chunk{chunk}", [xz, U, p], [XZ], ["xz", "U", "p"], ["XZ"])
         return functions[key]
 
     def output_map(self, n: int, names: tuple[str, ...] | None = None) -> ca.Function:

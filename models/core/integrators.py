@@ -26,7 +26,7 @@ def rk4(f: ca.Function, x, args: list, h) -> ca.SX:
 
 
 def sampled_step(f: ca.Function, g: ca.Function, nx: int, nz: int, nu: int, np_: int,
-                 Ts: float, n: int) -> ca.Function:
+                 Ts: float, n: int, name: str = "sample_step") -> ca.Function:
     """The step over one sample period as a Function (xz, u, p) -> xz_next.
 
     ``xz`` stacks continuous and discrete states so that ``mapaccum`` can carry both; the
@@ -43,5 +43,5 @@ def sampled_step(f: ca.Function, g: ca.Function, nx: int, nz: int, nu: int, np_:
     x_next = x
     for _ in range(n):
         x_next = rk4(f, x_next, [z_next, u, p], h)
-    return ca.Function("sample_step", [xz, u, p], [ca.vertcat(x_next, z_next)],
+    return ca.Function(name, [xz, u, p], [ca.vertcat(x_next, z_next)],
                        ["xz", "u", "p"], ["xz_next"], {"cse": True})
