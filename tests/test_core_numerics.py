@@ -88,6 +88,18 @@ def test_jit_and_virtual_machine_give_the_same_numbers():
     assert np.allclose(a, b, rtol=1e-13, atol=1e-16)
 
 
+def test_native_stepping_loop_equals_the_mapped_step_for_any_length():
+    native, vm = oscillator(jit=True), oscillator(jit=False)
+    x0, p = native.states({"m1.y": 0.01}), native.params()
+    mapped = np.asarray(vm.stepper(1e-3, 2, 37)(x0, np.zeros((0, 37)), p))
+    loop = native.stepper(1e-3, 2)
+    assert np.allclose(loop(x0, np.zeros((0, 37)), p), mapped, rtol=1e-13, atol=1e-16)
+    head = loop(x0, np.zeros((0, 10)), p)  # the same function for any number of samples
+    assert np.allclose(head, mapped[:, :10], rtol=1e-13, atol=1e-16)
+    with pytest.raises(ValueError, match="expected xz0"):
+        loop(x0[:-1], np.zeros((0, 10)), p)
+
+
 def test_modes_give_frequency_and_damping_ratio():
     model = oscillator()
     (mode,) = linear.modes(model)
