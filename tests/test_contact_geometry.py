@@ -46,6 +46,38 @@ def test_to_casadi_named_outputs_symbolic_and_extended(table_140):
     assert float(beyond["a_left"]) == pytest.approx(float(f(y=0.010)["a_left"]))
 
 
+def test_spline_look_up_interpolates_the_table_with_a_c2_cubic(table_140):
+    """Unsmoothed, the look-up returns the table at the grid points; between them it is the
+    not-a-knot cubic spline (scipy's, independently); its derivative matches differences."""
+    from scipy.interpolate import CubicSpline
+
+    f = table_140.to_casadi(smoothing=0.0)
+    grid = table_140.y[5:-5:7]
+    r = np.array([float(f(y=v)["r_left"]) for v in grid])
+    assert np.allclose(r, table_140.r_left[5:-5:7], rtol=0, atol=1e-13)
+    mid = grid[:-1] + 0.37 * (table_140.y[1] - table_140.y[0])
+    spline = CubicSpline(table_140.y, table_140.phi, bc_type="not-a-knot")
+    assert np.allclose([float(f(y=v)["phi"]) for v in mid], spline(mid), rtol=0, atol=1e-13)
+    y = casadi.MX.sym("y")
+    d_phi = casadi.Function("d", [y], [casadi.jacobian(f(y=y)["phi"], y)])
+    h = 1e-7
+    for v in mid[::3]:
+        fd = (float(f(y=v + h)["phi"]) - float(f(y=v - h)["phi"])) / (2 * h)
+        assert float(d_phi(v)) == pytest.approx(fd, rel=1e-5, abs=1e-9)
+
+
+def test_derived_columns_are_consistent(table_140):
+    from models.contact.polach import spin_factor
+
+    f = table_140.to_casadi()
+    for v in (-0.004, 0.0, 0.0021, 0.005):
+        g = {k: float(x) for k, x in f(y=v).items()}
+        for side in ("left", "right"):
+            assert g[f"sin_delta_{side}"] ** 2 + g[f"cos_delta_{side}"] ** 2 == pytest.approx(1.0, abs=1e-6)
+            assert g[f"sin_delta_{side}"] == pytest.approx(np.sin(g[f"delta_{side}"]), abs=1e-6)
+            assert g[f"Ks_{side}"] == pytest.approx(spin_factor(g[f"a_{side}"] / g[f"b_{side}"]), rel=1e-4)
+
+
 def test_presets_conicity_at_3mm():
     got = {name: equivalent_conicity(contact_table(name).y, contact_table(name).dr, [0.003])[0] for name in PRESETS}
     assert got["s1002-60e1-1:40"] == pytest.approx(0.18, abs=0.01)

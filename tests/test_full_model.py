@@ -84,7 +84,10 @@ def _modes(model, V=30 / 3.6):
 
 
 def _frequency_of(model, values, vectors, state: str) -> float:
-    """Undamped natural frequency (Hz) of the oscillatory mode dominated by ``state``."""
+    """Undamped natural frequency (Hz) of the oscillatory mode in which ``state`` has the
+    largest share of the body motion, |v_i|^2 / sum |v_positions|^2 (a share, not the
+    ratio to the largest entry: in a stiff contact mode a light body can be the largest
+    entry with others moving nearly as much)."""
     i = model.x_names.index(state)
     # body positions only: axle-box rotations (rad, small inertia) and rails ride along
     positions = [k for k, n in enumerate(model.x_names)
@@ -93,10 +96,9 @@ def _frequency_of(model, values, vectors, state: str) -> float:
     for k, s in enumerate(values):
         if s.imag <= 0:
             continue
-        w = np.abs(vectors[positions, k])
-        ratio = abs(vectors[i, k]) / w.max()
-        if ratio > share:
-            best, share = abs(s) / (2 * math.pi), ratio
+        part = abs(vectors[i, k]) ** 2 / np.sum(np.abs(vectors[positions, k]) ** 2)
+        if part > share:
+            best, share = abs(s) / (2 * math.pi), part
     return best
 
 

@@ -146,7 +146,7 @@ class ElasticWheelset(Wheelset):
             _, F_lat = self.creep(side, 0.0, 0.0, spin, N, V, geometry=self.centred)
             N = (self.wheel_load - s * F_lat * math.sin(alpha)) / math.cos(alpha)
         _, F_lat = self.creep(side, 0.0, 0.0, spin, N, V, geometry=self.centred)
-        tangent, normal, _ = self.contact_frames(side, alpha)
+        tangent, normal, _ = self.contact_frames(side, math.sin(alpha), math.cos(alpha))
         return N, F_lat * tangent + N * normal
 
     def static_rail_load(self, side: str) -> ca.SX:
@@ -162,7 +162,7 @@ class ElasticWheelset(Wheelset):
         return hertz_constant(g[f"a_{side}"], g[f"b_{side}"], self.table.reference_load,
                               setup.youngs_modulus, setup.poisson)
 
-    def penetrations(self, alpha: dict) -> dict[str, tuple]:
+    def penetrations(self, angles: dict) -> dict[str, tuple]:
         """(p_s, p_s') of both wheels along their contact normals (module docstring)."""
         g, c, l0 = self.geometry, self.centred, self.table.l0
         dz, dphi = g["z_slope"], g["phi_slope"]
@@ -172,7 +172,8 @@ class ElasticWheelset(Wheelset):
             gap = (g["z"] - c["z"]) + s * l0 * (g["phi"] - c["phi"]) + rail.r[2] - (self.q["z"] + s * l0 * self.q["roll"])
             gap_rate = (dz + s * l0 * dphi) * self.y_rel_rate + rail.v[2] - (self.qd["z"] + s * l0 * self.qd["roll"])
             static = (self.reference[side][0] / float(self.hertz(side, centred=True))) ** (2.0 / 3.0)
-            out[side] = (static + ca.cos(alpha[side]) * gap, ca.cos(alpha[side]) * gap_rate)
+            cos_alpha = angles[side][1]
+            out[side] = (static + cos_alpha * gap, cos_alpha * gap_rate)
         return out
 
     def normal_force(self, side: str, penetration, rate):
@@ -185,9 +186,9 @@ class ElasticWheelset(Wheelset):
         g, l0, r0 = self.geometry, self.table.l0, self.table.r0
         V = ca.fmax(self.V.value, MIN_SPEED)
         rail_roll = (self.rails["left"].r[2] - self.rails["right"].r[2]) / (2 * l0)
-        alpha = {"left": g["delta_left"] + rail_roll, "right": g["delta_right"] - rail_roll}
-        frames = {side: self.contact_frames(side, alpha[side]) for side in alpha}
-        pen = self.penetrations(alpha)
+        angles = self.contact_angles(g, rail_roll)
+        frames = {side: self.contact_frames(side, *angles[side]) for side in angles}
+        pen = self.penetrations(angles)
         flange_force, flange_moment = self.flange_loads()
         x_dot, y_dot, spin_dot = self.qd["x"], self.qd["y"], self.qd["pitch"]
         phi_dot, psi, psi_dot = self.qd["roll"], self.q["yaw"], self.qd["yaw"]
@@ -195,11 +196,11 @@ class ElasticWheelset(Wheelset):
         self._creepages, self._normal, self._penetration = {}, {}, {}
         on_rail = {}
         for side, s in SIDES:
-            r, delta = g[f"r_{side}"], g[f"delta_{side}"]
+            r = g[f"r_{side}"]
             rail_elastic_rate = self.rails[side].v[1] - self.track_y_rate
             xi_x = 1 - r / r0 + (x_dot - r * spin_dot - s * l0 * psi_dot) / V
-            xi_y = (y_dot + r * phi_dot - rail_elastic_rate - V * psi) / (V * ca.cos(delta))
-            spin = psi_dot / V - s * ca.sin(delta) / r0
+            xi_y = (y_dot + r * phi_dot - rail_elastic_rate - V * psi) / (V * g[f"cos_delta_{side}"])
+            spin = psi_dot / V - s * g[f"sin_delta_{side}"] / r0
             N = self.normal_force(side, *pen[side])
             F_long, F_lat = self.creep(side, xi_x, xi_y, spin, N, V)
             tangent, normal, point = frames[side]

@@ -109,11 +109,22 @@ class Wheelset(RigidBody):
                 "z": (self.geometry["z"] - centred["z"], dz * y_rel_rate)}
 
     # -- wheel-rail forces ------------------------------------------------------------------
-    def contact_frames(self, side: str, alpha) -> tuple[ca.SX, ca.SX, ca.SX]:
+    @staticmethod
+    def contact_angles(g: Mapping, roll) -> dict[str, tuple]:
+        """(sin, cos) of the contact angles alpha_L = delta_L + roll, alpha_R = delta_R - roll
+        of both wheels, by the angle sum from the table's sin delta and cos delta: the
+        trigonometry of the small rail or track roll is done once, not per contact."""
+        s_r, c_r = ca.sin(roll), ca.cos(roll)
+        return {"left": (g["sin_delta_left"] * c_r + g["cos_delta_left"] * s_r,
+                         g["cos_delta_left"] * c_r - g["sin_delta_left"] * s_r),
+                "right": (g["sin_delta_right"] * c_r - g["cos_delta_right"] * s_r,
+                          g["cos_delta_right"] * c_r + g["sin_delta_right"] * s_r)}
+
+    def contact_frames(self, side: str, sin_alpha, cos_alpha) -> tuple[ca.SX, ca.SX, ca.SX]:
         """Tangent (lateral creep direction), normal and contact point of one wheel."""
         sign = 1.0 if side == "left" else -1.0
-        tangent = ca.vertcat(0.0, ca.cos(alpha), sign * ca.sin(alpha))
-        normal = ca.vertcat(0.0, -sign * ca.sin(alpha), ca.cos(alpha))
+        tangent = ca.vertcat(0.0, cos_alpha, sign * sin_alpha)
+        normal = ca.vertcat(0.0, -sign * sin_alpha, cos_alpha)
         point = ca.vertcat(0.0, sign * self.table.l0, -self.geometry[f"r_{side}"])
         return tangent, normal, point
 
@@ -150,7 +161,7 @@ class Wheelset(RigidBody):
         C = (g[f"C11_{side}"], g[f"C22_{side}"], g[f"C23_{side}"])
         if self.creep_law == "kalker":
             return kalker_forces(xi_x, xi_y, spin, a, b, self.friction.G, *C)
-        return polach_forces(xi_x, xi_y, spin, N, a, b, V, self.friction, coefficients=C)
+        return polach_forces(xi_x, xi_y, spin, N, a, b, V, self.friction, coefficients=C, k_s=g[f"Ks_{side}"])
 
     def external_loads(self, force: ca.SX, moment: ca.SX) -> tuple[ca.SX, ca.SX]:
         """Wheel-rail forces.  Two passes: normal loads without creep forces set the creep
@@ -161,16 +172,15 @@ class Wheelset(RigidBody):
         cant = self.track_cant
         flange_force, flange_moment = self.flange_loads()
         force, moment = force + flange_force, moment + flange_moment
-        alpha = {"left": g["delta_left"] + cant, "right": g["delta_right"] - cant}
-        frames = {side: self.contact_frames(side, alpha[side]) for side in alpha}
+        frames = {side: self.contact_frames(side, *angles) for side, angles in self.contact_angles(g, cant).items()}
         loads = dict(zip(("left", "right"), self.normal_loads(force, moment, frames)))
         psi, psi_dot, y_dot, phi_dot = self.q["yaw"], self.qd["yaw"], self.qd["y"], self.qd["roll"]
         creep_force, creep_moment, self._creepages = ca.SX.zeros(3), ca.SX.zeros(3), {}
         for side, sign in (("left", 1.0), ("right", -1.0)):
-            r, delta = g[f"r_{side}"], g[f"delta_{side}"]
+            r = g[f"r_{side}"]
             xi_x = 1 - r / r0 - sign * l0 * psi_dot / V
-            xi_y = (y_dot + r * phi_dot - V * psi) / (V * ca.cos(delta))
-            spin = psi_dot / V - sign * ca.sin(delta) / r0
+            xi_y = (y_dot + r * phi_dot - V * psi) / (V * g[f"cos_delta_{side}"])
+            spin = psi_dot / V - sign * g[f"sin_delta_{side}"] / r0
             F_long, F_lat = self.creep(side, xi_x, xi_y, spin, loads[side], V)
             tangent, _, point = frames[side]
             T = ca.vertcat(F_long, 0.0, 0.0) + F_lat * tangent

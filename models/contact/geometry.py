@@ -23,7 +23,7 @@ region of the profiles to another -- tread to flange, or the contact-point jumps
 of the near-conformal S1002/60E1 1:40 pair -- the table jumps.  The jumps are kept in the
 raw table (equivalent conicity integrates through them); ``ContactTable.to_casadi``
 smooths the table over a fraction of a millimetre (much less than the contact patch
-width) so that the CasADi B-spline has usable Jacobians.
+width) so that its cubic spline has usable Jacobians.
 
 Outputs per wheel: rolling radius r = r0 + F(s), contact angle (track frame, roll
 included) delta_left = atan(-F'(s_L)) + phi, delta_right = atan(-F'(s_R)) - phi (positive
@@ -42,6 +42,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import casadi
 import numpy as np
+from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
 from models.contact.hertz import STEEL_E, STEEL_NU, hertz_semi_axes
@@ -51,9 +52,12 @@ from models.contact.profiles import MM, Profile
 OUTPUT_NAMES = ("r_left", "r_right", "delta_left", "delta_right", "phi", "z",
                 "a_left", "b_left", "a_right", "b_right")
 #: Derived columns that follow them: Kalker's coefficients of each contact (they depend
-#: on a/b only, which does not change with the load) and the slopes d(phi)/dy, dz/dy.
+#: on a/b only, which does not change with the load) and Polach's spin factor K_s (also a
+#: function of a/b), the slopes d(phi)/dy, dz/dy, and the sine and cosine of the contact
+#: angles (so that a vehicle model needs no trigonometry per contact).
 DERIVED_NAMES = ("C11_left", "C22_left", "C23_left", "C11_right", "C22_right", "C23_right",
-                 "phi_slope", "z_slope")
+                 "phi_slope", "z_slope", "sin_delta_left", "cos_delta_left", "sin_delta_right", "cos_delta_right",
+                 "Ks_left", "Ks_right")
 #: Outputs continued linearly beyond the table (geometry); the others are held constant.
 _EXTENDED = ("r_left", "r_right", "phi", "z")
 #: Smallest ratio of the curvature sums, min(A, B) / max(A, B): about a 1:10 ellipse.
@@ -158,36 +162,50 @@ class ContactTable:
         return replace(self, name=f"{self.name}-tread", **arrays)
 
     def to_casadi(self, smoothing: float = 0.2 * MM) -> casadi.Function:
-        """``contact(y) -> [r_left, r_right, delta_left, ..., b_right, C11_left, ..., z_slope]``
-        (``OUTPUT_NAMES + DERIVED_NAMES``), one B-spline evaluation for all columns.
+        """``contact(y) -> [r_left, r_right, delta_left, ..., b_right, C11_left, ..., cos_delta_right]``
+        (``OUTPUT_NAMES + DERIVED_NAMES``), all columns in one evaluation.
 
-        A cubic B-spline (``casadi.interpolant(..., 'bspline')``, exact index lookup on the
-        grid) through the table after a Gaussian smoothing of standard deviation
-        ``smoothing`` (m; 0 = none) that rounds contact-point jumps.  Outside the grid r,
-        phi and z continue linearly with their end slopes (the flange keeps pushing back)
-        and the other columns are held at their end values.  Works with SX/MX and floats.
+        The cubic spline through the table (not-a-knot, C2) after a Gaussian smoothing of
+        standard deviation ``smoothing`` (m; 0 = none) that rounds contact-point jumps.  It
+        is stored as the polynomial coefficients of each grid interval; on the uniform
+        grid the interval index is k = floor((y - y_0) / h), its coefficients are one
+        contiguous slice, and with s = y - y_k every column is c0 + s (c1 + s (c2 + s c3))
+        (Horner).  No search and no divisions: the look-up is a call node of a few vector
+        loops in the compiled model.  Outside the grid r, phi and z continue linearly with
+        their end slopes (the flange keeps pushing back) and the other columns are held at
+        their end values.  Works with SX/MX and floats.
         """
         from models.contact.kalker import kalker_coefficients
+        from models.contact.polach import spin_factor
 
+        h = float(self.y[1] - self.y[0])
+        if not np.allclose(np.diff(self.y), h, rtol=1e-9, atol=0.0):
+            raise ValueError("contact table: the y grid must be uniform for the spline look-up")
         smooth = {k: _gaussian_smooth(getattr(self, k), self.y, smoothing) for k in OUTPUT_NAMES}
         for side in ("left", "right"):
             coefficients = kalker_coefficients(smooth[f"a_{side}"], smooth[f"b_{side}"], self.setup.poisson)
             smooth.update(dict(zip((f"C11_{side}", f"C22_{side}", f"C23_{side}"), coefficients)))
+            smooth[f"sin_delta_{side}"], smooth[f"cos_delta_{side}"] = np.sin(smooth[f"delta_{side}"]), np.cos(smooth[f"delta_{side}"])
+            smooth[f"Ks_{side}"] = spin_factor(smooth[f"a_{side}"] / smooth[f"b_{side}"])
         smooth["phi_slope"] = np.gradient(smooth["phi"], self.y)
         smooth["z_slope"] = np.gradient(smooth["z"], self.y)
         names = self.output_names
-        values = np.stack([smooth[k] for k in names])
-        spline = casadi.interpolant("contact_spline", "bspline", [self.y], values.T.ravel())
+        values = np.stack([smooth[k] for k in names])                      # (m, n)
+        m, n = values.shape
+        pieces = CubicSpline(self.y, values.T, bc_type="not-a-knot").c     # (4, n - 1, m): c3, c2, c1, c0
+        table = casadi.MX(casadi.DM(np.transpose(pieces, (1, 0, 2)).ravel()))
         y_lo, y_hi = float(self.y[0]), float(self.y[-1])
-        h = self.y[1] - self.y[0]
         extend = np.array([k in _EXTENDED for k in names], dtype=float)
         slope_lo = extend * (values[:, 1] - values[:, 0]) / h
         slope_hi = extend * (values[:, -1] - values[:, -2]) / h
-        y = casadi.SX.sym("y")
+        y = casadi.MX.sym("y")
         y_in = casadi.fmin(casadi.fmax(y, y_lo), y_hi)
-        out = (spline(y_in) + casadi.DM(slope_lo) * casadi.fmin(y - y_lo, 0)
+        k = casadi.fmin(casadi.floor((y_in - y_lo) * (1 / h)), n - 2)
+        c3, c2, c1, c0 = casadi.vertsplit(table.get_nz(False, casadi.Slice(0, 4 * m), k * (4 * m)), m)
+        s = y_in - (y_lo + k * h)
+        out = (c0 + s * (c1 + s * (c2 + s * c3)) + casadi.DM(slope_lo) * casadi.fmin(y - y_lo, 0)
                + casadi.DM(slope_hi) * casadi.fmax(y - y_hi, 0))
-        return casadi.Function("contact", [y], casadi.vertsplit(out), ["y"], list(names))
+        return casadi.Function("contact", [y], casadi.vertsplit(out), ["y"], list(names), {"never_inline": True})
 
 
 def _gaussian_smooth(values: np.ndarray, y: np.ndarray, sigma: float) -> np.ndarray:

@@ -86,4 +86,4 @@ def kalker_coefficients(a, b, nu: float = 0.28):
 def kalker_forces(xi_x, xi_y, spin, a, b, G, C11, C22, C23):
     """Linear creep forces (Fx, Fy) on the wheel (N); any mix of floats and CasADi symbols."""
     c2 = a * b
-    return -G * c2 * C11 * xi_x, -G * c2 * C22 * xi_y - G * c2 ** 1.5 * C23 * spin
+    return -G * c2 * C11 * xi_x, -G * c2 * C22 * xi_y - G * c2 * casadi.sqrt(c2) * C23 * spin

@@ -30,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi
+import numpy as np
 
 from models.contact.kalker import kalker_coefficients
 
@@ -64,24 +65,33 @@ class PolachParams:
 POLACH_2005_DRY = PolachParams(mu0=0.55, A=0.40, B=0.60, kA=1.0, kS=0.40)
 
 
-def polach_forces(xi_x, xi_y, spin, N, a, b, V, params: PolachParams = PolachParams(), coefficients=None):
+def spin_factor(a_over_b):
+    """Polach's spin reduction factor K_s = 1 + 6.3 (1 - exp(-a/b)) (Polach 2000): a
+    function of the ellipse's shape only, so a contact table can carry it."""
+    exp = casadi.exp if isinstance(a_over_b, (casadi.SX, casadi.MX)) else np.exp
+    return 1 + 6.3 * (1 - exp(-a_over_b))
+
+
+def polach_forces(xi_x, xi_y, spin, N, a, b, V, params: PolachParams = PolachParams(), coefficients=None,
+                  k_s=None):
     """Creep forces (Fx, Fy) on the wheel (N) for creepages, spin (1/m), load N, speed V.
 
     Floats give floats; CasADi SX/MX inputs give expressions (differentiable, no NaN at
-    zero creepage).  ``coefficients`` (C11, C22, C23), if given, spare the Kalker look-up
-    (a contact table carries them).
+    zero creepage).  ``coefficients`` (C11, C22, C23) and the spin factor ``k_s``, if
+    given, spare the look-ups that depend on a/b only (a contact table carries them).
     """
     p, eps = params, params.creep_eps
     C11, C22, C23 = kalker_coefficients(a, b, p.nu) if coefficients is None else coefficients
+    k_s = spin_factor(a / b) if k_s is None else k_s
     u, v = xi_y * xi_y, (xi_y + spin * a) ** 2
     s_yc_sq = 0.5 * (u + v + casadi.sqrt((u - v) ** 2 + eps**4))     # smooth max(u, v)
     k_c = casadi.sqrt((C11 * xi_x) ** 2 + C22**2 * s_yc_sq + (C22 * eps) ** 2)
     mu = p.mu0 * ((1 - p.A) * casadi.exp(-p.B * V * casadi.sqrt(xi_x * xi_x + s_yc_sq + eps * eps)) + p.A)
     e = casadi.pi * p.G * a * b * k_c / (4 * N * mu)
     F = 2 * N * mu / casadi.pi * (p.kA * e / (1 + (p.kA * e) ** 2) + casadi.atan(p.kS * e))
-    k_s = 1 + 6.3 * (1 - casadi.exp(-a / b))
     e_m = 8 * b * casadi.sqrt(a * b) * p.G * C23 * casadi.sqrt(s_yc_sq + eps * eps) / (3 * k_s * N * mu)
     d = (e_m**2 - 1) / (e_m**2 + 1)
     km_over_em = d**2 / 2 - d**3 / 3 - 1 / 6 + 8 * e_m**2 / (e_m**2 + 1) ** 3 / 3   # -> 2/3 at 0
-    f_ys = 1.5 * p.G * (a * b) ** 1.5 * C23 * km_over_em * spin
+    ab = a * b
+    f_ys = 1.5 * p.G * ab * casadi.sqrt(ab) * C23 * km_over_em * spin
     return -F * C11 * xi_x / k_c, -F * C22 * xi_y / k_c - f_ys
