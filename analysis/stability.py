@@ -23,6 +23,8 @@ ch. 4): bracketed on the speed grid, refined with Brent's method.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import math
 from collections import Counter
 from collections.abc import Mapping, Sequence
@@ -96,6 +98,19 @@ def track_modes(values: np.ndarray, vectors: np.ndarray) -> tuple[np.ndarray, np
     return values, vectors
 
 
+@lru_cache(maxsize=32)
+def _position_layout(state_names: tuple[str, ...]) -> dict[str, tuple[np.ndarray, list[str]]]:
+    """Body -> (indices of its position states, their DoF names), in state order."""
+    layout: dict[str, tuple[list[int], list[str]]] = {}
+    for i, name in enumerate(state_names):
+        if not name.endswith("_dot"):
+            body, _, dof = name.rpartition(".")
+            layout.setdefault(body, ([], []))
+            layout[body][0].append(i)
+            layout[body][1].append(dof)
+    return {body: (np.array(index), dofs) for body, (index, dofs) in layout.items()}
+
+
 def label_mode(state_names: Sequence[str], vector: np.ndarray, frequency: float = 0.0,
                kinematic_hz: Mapping[str, float] | None = None) -> str:
     """Name a mode from its eigenvector: the body whose position states (``<body>.<dof>``,
@@ -103,16 +118,13 @@ def label_mode(state_names: Sequence[str], vector: np.ndarray, frequency: float 
     that body's largest DoF: ``"front_bogie.frame yaw"``.  A wheelset (a key of
     ``kinematic_hz``, its Klingel frequency V / L in Hz) dominated by y or yaw whose
     frequency lies in HUNTING_BAND times the kinematic one is ``"ws1 hunting"``."""
-    share: dict[str, dict[str, float]] = {}
-    for name, value in zip(state_names, np.abs(vector)):
-        if name.endswith("_dot"):
-            continue
-        body, _, dof = name.rpartition(".")
-        share.setdefault(body, {})[dof] = value
-    if not share:
+    layout = _position_layout(tuple(state_names))
+    if not layout:
         raise ValueError("label_mode: no position states (names '<body>.<dof>') among the states")
-    body = max(share, key=lambda b: sum(share[b].values()))
-    dof = max(share[body], key=share[body].get)
+    amplitude = np.abs(vector)
+    body = max(layout, key=lambda b: amplitude[layout[b][0]].sum())
+    index, dofs = layout[body]
+    dof = dofs[int(np.argmax(amplitude[index]))]
     f_kin = (kinematic_hz or {}).get(body)
     if f_kin and dof in ("y", "yaw") and HUNTING_BAND[0] <= frequency / f_kin <= HUNTING_BAND[1]:
         return f"{body} hunting"

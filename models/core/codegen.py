@@ -89,6 +89,9 @@ class NativeFunction:
         for i in range(fun.n_in()):
             if not fun.sparsity_in(i).is_dense():
                 raise ValueError(f"{name}: input {i} is not dense")
+        for i in range(fun.n_out()):
+            if not fun.sparsity_out(i).is_dense():
+                raise ValueError(f"{name}: output {i} is not dense (densify it before compiling)")
         self._arg = (ctypes.c_void_p * max(n_arg, 1))()
         self._res = (ctypes.c_void_p * max(n_res, 1))()
         self._iw = np.zeros(max(n_iw, 1), dtype=np.int64)

@@ -39,9 +39,10 @@ class Kernel:
 
     @cached_property
     def state_jacobian(self) -> ca.Function:
-        """(x, z, u, p) -> A = df/dx alone, for eigenvalue sweeps; built on first use."""
+        """(x, z, u, p) -> A = df/dx alone (dense), for eigenvalue sweeps; built on first use."""
         fx = self.flat
-        return ca.Function("A", [fx.x, fx.z, fx.u, fx.p], [ca.jacobian(fx.xdot, fx.x)], ARGS, ["A"])
+        return ca.Function(f"{_cname(fx.name)}_A", [fx.x, fx.z, fx.u, fx.p], [ca.densify(ca.jacobian(fx.xdot, fx.x))],
+                           ARGS, ["A"])
 
     @cached_property
     def jacobians(self) -> ca.Function:
@@ -139,13 +140,24 @@ class CompiledModel:
         """(x, z, u, p) -> A = df/dx, B = df/du, C = dh/dx, D = dh/du."""
         return self.kernel.jacobians
 
-    def state_jacobian_map(self, n: int) -> ca.Function:
+    def state_jacobian_map(self, n: int):
         """A = df/dx at n operating points in one call: (X, Z, U, P) of n columns each (or
-        one, broadcast) -> the n matrices side by side, (nx, n nx)."""
-        key = ("A", int(n))
-        if key not in self.kernel.functions:
-            self.kernel.functions[key] = self.kernel.state_jacobian.map(n)
-        return self.kernel.functions[key]
+        one, broadcast) -> the n matrices side by side, (nx, n nx).  With ``jit`` the
+        single-point Jacobian is native code (compiled once for any n)."""
+        if not (self.jit and codegen.c_compiler() is not None):
+            key = ("A", int(n))
+            if key not in self.kernel.functions:
+                self.kernel.functions[key] = self.kernel.state_jacobian.map(n)
+            return self.kernel.functions[key]
+        if ("A",) not in self.kernel.functions:
+            self.kernel.functions[("A",)] = codegen.jit(self.kernel.state_jacobian)
+        single = self.kernel.functions[("A",)]
+
+        def mapped(*args):
+            cols = [np.asarray(a, dtype=float) for a in args]
+            cols = [c[:, None] if c.ndim == 1 else c for c in cols]
+            return np.hstack([single(*(c[:, k] if c.shape[1] > 1 else c[:, 0] for c in cols)) for k in range(n)])
+        return mapped
 
     def linearize(self, x=None, z=None, u=None, p=None) -> tuple[np.ndarray, ...]:
         """(A, B, C, D) at an operating point (discrete states held)."""
