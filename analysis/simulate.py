@@ -412,17 +412,18 @@ def vehicle_quantities(model: CompiledModel, ds: xr.Dataset, profile: SpeedProfi
     """Collect the evaluated quantities of a vehicle run under named dimensions."""
     layout = model.flat.options["layout"]
     t = ds.time.values
-    ds = ds.assign(distance=("time", profile.distance(t), {"units": "m"}),
-                   speed=("time", profile.speed(t), {"units": "m/s"}))
+    new = {"distance": ("time", profile.distance(t), {"units": "m"}),
+           "speed": ("time", profile.speed(t), {"units": "m/s"})}
     boxes = layout["axleboxes"]
-    ds["H"] = _stacked(ds, [b["output"] for b in boxes], "axlebox", [b["label"] for b in boxes], units="N")
-    ds["body_acc_cab"] = ds[layout["cab_acceleration"]].assign_attrs(units="m/s^2")
+    new["H"] = _stacked(ds, [b["output"] for b in boxes], "axlebox", [b["label"] for b in boxes], units="N")
+    new["body_acc_cab"] = ds[layout["cab_acceleration"]].assign_attrs(units="m/s^2")
     dampers = layout["yaw_dampers"]
     if dampers:  # semi-active (MR) dampers only
-        for new, out in (("damper_force", "force"), ("piston_velocity", "piston_velocity"), ("damper_on", "on")):
-            ds[new] = _stacked(ds, [f"{d}.{out}" for d in dampers], "damper", dampers)
+        for name, out in (("damper_force", "force"), ("piston_velocity", "piston_velocity"), ("damper_on", "on")):
+            new[name] = _stacked(ds, [f"{d}.{out}" for d in dampers], "damper", dampers)
     wheelsets = [w["name"] for w in layout["wheelsets"]]
-    ds["wheelset_y"] = _stacked(ds, [f"{w}.y_rel" for w in wheelsets], "wheelset", wheelsets, units="m")
+    new["wheelset_y"] = _stacked(ds, [f"{w}.y_rel" for w in wheelsets], "wheelset", wheelsets, units="m")
     sides = [(w, side) for w in wheelsets for side in ("left", "right")]
-    ds["YQ"] = _stacked(ds, [f"{w}.YQ_{side}" for w, side in sides], "wheel", [f"{w}.{side}" for w, side in sides])
+    new["YQ"] = _stacked(ds, [f"{w}.YQ_{side}" for w, side in sides], "wheel", [f"{w}.{side}" for w, side in sides])
+    ds = ds.assign(new)  # one merge
     return ds
