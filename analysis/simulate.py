@@ -79,7 +79,8 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
              x0=None, z0=None, inputs: InputSpec = None, p=None, chunk: int = 4000, decimate: int = 1,
              check: Callable[[np.ndarray, np.ndarray, np.ndarray], str | tuple[str, int] | None] | None = None,
              checkpoint: str | os.PathLike | None = None, progress: bool = False,
-             attrs: Mapping | None = None, outputs: list[str] | None = None) -> xr.Dataset:
+             attrs: Mapping | None = None, outputs: list[str] | None = None,
+             min_speed: float | None = None) -> xr.Dataset:
     """Fixed-step simulation with the compiled sampled RK4 step.
 
     Samples k = 0..N-1 at t_k = k Ts (N = round(t_end / Ts)); recorded: the states at
@@ -87,13 +88,16 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
     ``decimate``-th sample.  ``check(t, XZ, Y)`` (recorded samples) may return a message
     to stop the run (e.g. derailment), or (message, index of the failing sample) to keep
     the run only up to that sample.  ``chunk`` is rounded to a multiple of ``decimate``.
-    ``outputs``: the names of the outputs to record (default all).
+    ``outputs``: the names of the outputs to record (default all).  ``min_speed`` (m/s):
+    the run's lowest speed, for models whose stable step depends on it
+    (:meth:`CompiledModel.substeps`; None: the model's worst case).
     """
     if not (t_end > 0 and math.isfinite(t_end)):
         raise ValueError(f"t_end must be a positive finite time, got {t_end}")
     n_samples = int(round(t_end / Ts))
     chunk = max(decimate, (min(chunk, n_samples) // decimate) * decimate)
-    stepper = model.stepper(Ts, substeps, chunk)
+    stepper = model.stepper(Ts, substeps, chunk, min_speed=min_speed)
+    substeps = model.substeps(Ts, substeps, min_speed)  # the sub-steps it takes, for the record
     p = model.params() if p is None else np.asarray(p, dtype=float)
     if p.shape != (model.np,) or not np.all(np.isfinite(p)):
         raise ValueError(f"parameter vector must be {model.np} finite values")
@@ -389,12 +393,13 @@ def run_on_track(model: CompiledModel, track, speed: float | SpeedProfile, lengt
     decimate = max(1, int(round(record_dt / Ts)))
     info = {"track": getattr(track, "source", ""), "length_m": length, "v0_kmh": profile.v0 / KMH,
             "deceleration": profile.a, "v_end_kmh": profile.v_end / KMH,
-            **{k: v for k, v in model.flat.options.items() if k != "layout"}, **(attrs or {})}
+            **{k: v for k, v in model.flat.options.items() if k not in ("layout", "max_step")}, **(attrs or {})}
     recorded = model.y_names if outputs == "all" else list(dict.fromkeys(run_outputs(model) + list(outputs or [])))
     try:
         ds = simulate(model, t_end, Ts, substeps, x0=x0, inputs=track_inputs(model, track, profile), p=p,
                       decimate=decimate, chunk=4000, check=derailment_check(model, profile, recorded),
-                      checkpoint=checkpoint, progress=progress, attrs=info, outputs=recorded)
+                      checkpoint=checkpoint, progress=progress, attrs=info, outputs=recorded,
+                      min_speed=min(profile.v0, profile.v_end))
     except SimulationError as err:
         if err.dataset is not None:
             err.dataset = vehicle_quantities(model, err.dataset, profile)

@@ -1,8 +1,9 @@
 """Full-fidelity (58 mechanical DoF, elastic contact) locomotive benchmark, compile time apart.
 
-Track run at 220 km/h over 1000 m (target >= 50 x real time on one core).  The model's
-stepper refines the 1 ms samples into sub-steps of at most MAX_STEP = 0.5 ms (RK4 limit of
-the Hertz contact on the rail mass, see models/vehicles/full.py).
+Track run at 220 km/h over 1000 m (target >= 50 x real time on one core), best of three
+runs.  The model's stepper refines the 1 ms samples into sub-steps of at most
+``max_step(V)`` (RK4 limit of the Hertz contact on the rail mass and of the creep damping
+at low speed, see models/vehicles/full.py): 0.5 ms at 220 km/h.
 """
 from __future__ import annotations
 
@@ -10,14 +11,17 @@ import time
 
 from analysis.simulate import run_on_track
 from models.track import synthesize
-from models.vehicles.full import MAX_STEP
 from models.vehicles.locomotive import locomotive
 
 
-def timed(fn):
-    start = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - start, out
+def timed(fn, repeats: int = 1):
+    """(best wall time of ``repeats`` runs, the last result)."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, out
 
 
 def main() -> None:
@@ -26,9 +30,9 @@ def main() -> None:
     track = synthesize("erri-high", length=1010.0, seed=1)
     t_compile, _ = timed(lambda: run_on_track(model, track, 220 / 3.6, 50.0))
     print(f"first run incl. JIT compile (cached on disk afterwards): {t_compile:.2f} s")
-    t_run, ds = timed(lambda: run_on_track(model, track, 220 / 3.6, 1000.0))
+    t_run, ds = timed(lambda: run_on_track(model, track, 220 / 3.6, 1000.0), repeats=3)
     simulated = float(ds.time[-1])
-    print(f"track run 1000 m at 220 km/h (Ts 1 ms, sub-steps of {MAX_STEP * 1e3:g} ms): {simulated:.1f} s simulated "
+    print(f"track run 1000 m at 220 km/h (Ts 1 ms, sub-steps of {1 / model.substeps(1e-3, 1, 220 / 3.6):g} ms): {simulated:.1f} s simulated "
           f"in {t_run:.2f} s -> {simulated / t_run:.1f} x real time (target 50)")
 
 

@@ -67,6 +67,7 @@ def test_spline_look_up_interpolates_the_table_with_a_c2_cubic(table_140):
 
 
 def test_derived_columns_are_consistent(table_140):
+    from models.contact.hertz import hertz_approach
     from models.contact.polach import spin_factor
 
     f = table_140.to_casadi()
@@ -76,6 +77,8 @@ def test_derived_columns_are_consistent(table_140):
             assert g[f"sin_delta_{side}"] ** 2 + g[f"cos_delta_{side}"] ** 2 == pytest.approx(1.0, abs=1e-6)
             assert g[f"sin_delta_{side}"] == pytest.approx(np.sin(g[f"delta_{side}"]), abs=1e-6)
             assert g[f"Ks_{side}"] == pytest.approx(spin_factor(g[f"a_{side}"] / g[f"b_{side}"]), rel=1e-4)
+            assert g[f"approach_{side}"] == pytest.approx(hertz_approach(g[f"a_{side}"], g[f"b_{side}"],
+                                                                         table_140.reference_load), rel=1e-4)
 
 
 def test_presets_conicity_at_3mm():

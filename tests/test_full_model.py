@@ -10,9 +10,9 @@ import pytest
 
 from analysis.stability import linear_critical_speed, system_matrices
 from models.components.bodies import GRAVITY
-from models.components.elastic_wheelset import hertz_constant
+from models.contact.hertz import hertz_approach
 from models.contact.hertz import STEEL_E, STEEL_NU
-from models.vehicles.full import MAX_STEP, MECHANICAL_DOF
+from models.vehicles.full import MECHANICAL_DOF, max_step
 from models.vehicles.locomotive import locomotive
 
 M_BODY, M_FRAME, M_WS = 57990.0, 10265.0, 2870.0
@@ -68,13 +68,12 @@ def test_static_equilibrium_and_wheel_loads(full):
         assert total == pytest.approx((M_BODY + 2 * M_FRAME + 4 * M_WS) * GRAVITY, rel=1e-5)
 
 
-def test_hertz_constant_matches_circular_hertz():
+def test_hertz_approach_matches_circular_hertz():
     """For a circle (a = b) delta = a^2 / R with a^3 = 3 N R / (4 E*) (Johnson sec. 4.2)."""
     R, N = 0.3, 1e5
     e_star = STEEL_E / (2 * (1 - STEEL_NU**2))
     a = (3 * N * R / (4 * e_star)) ** (1 / 3)
-    C = float(hertz_constant(a, a, N, STEEL_E, STEEL_NU))
-    assert (N / C) ** (2 / 3) == pytest.approx(a**2 / R, rel=1e-9)
+    assert float(hertz_approach(a, a, N, STEEL_E, STEEL_NU)) == pytest.approx(a**2 / R, rel=1e-9)
 
 
 def _modes(model, V=30 / 3.6):
@@ -135,17 +134,18 @@ def test_vertical_natural_frequencies(full):
 
 
 def test_fastest_mode_within_the_step():
-    """RK4 is stable for |s h| < 2.8: the fastest eigenvalue at 50 km/h (the lowest speed
-    of ramp-downs) and 220 km/h times MAX_STEP stays below 2.5, and the stepper refines
-    1 ms samples into 1/3 ms sub-steps."""
+    """RK4 is stable for |s h| < 2.8: the fastest eigenvalue times the model's longest
+    sub-step at that speed stays at or below 2 (50 km/h, the lowest speed of ramp-downs, and
+    220 km/h); the stepper refines 1 ms samples into three sub-steps at 50 km/h (or when the
+    run does not say its speed) and two at 220 km/h, and keeps finer ones."""
     model = locomotive("full", contact="worn-0.40", jit=False)
-    for V in (50 / 3.6, 220 / 3.6):
+    for V in (50 / 3.6, 80 / 3.6, 120 / 3.6, 220 / 3.6):
         values, _ = _modes(model, V)
-        assert np.abs(values).max() * MAX_STEP < 2.5
-    assert model.flat.options["max_step"] == MAX_STEP
-    # the stepper refines 1 ms samples into sub-steps of at most MAX_STEP, and keeps finer ones
+        assert np.abs(values).max() * max_step(V) <= 2.0
+    assert model.flat.options["max_step"] is max_step
+    assert [model.substeps(1e-3, 1, V) for V in (None, 50 / 3.6, 220 / 3.6)] == [3, 3, 2]
+    assert model.substeps(1e-3, 4, 220 / 3.6) == 4
     assert model.stepper(1e-3, 1, 10) is model.stepper(1e-3, 3, 10)
-    assert model.stepper(1e-3, 4, 10) is not model.stepper(1e-3, 3, 10)
 
 
 def test_linear_critical_speed_close_to_lateral():

@@ -144,7 +144,8 @@ def test_inverse_activation_clips_outside_feasible_range(speed, direction, fract
     v = direction * speed
     f_on, f_off = level * float(mr.force_on(v, PRM)), level * float(mr.force_off(v, PRM))
     assert float(mr.inverse_activation(v, f_on * (1.0 + fraction) + direction, level, PRM)) == 1.0  # beyond F_on
-    assert float(mr.inverse_activation(v, f_off * fraction, level, PRM)) == 0.0  # below F_off
+    # at or below F_off (fraction = 1 is F_off itself: zero up to rounding)
+    assert float(mr.inverse_activation(v, f_off * fraction, level, PRM)) == pytest.approx(0.0, abs=1e-12)
     assert float(mr.inverse_activation(v, -f_on * fraction, level, PRM)) == 0.0  # not dissipative
 
 

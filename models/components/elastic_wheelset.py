@@ -20,20 +20,26 @@ delta0_s the static approach, so that the reference position is the static equil
 (:meth:`ElasticWheelset.reference_contact`: the static normal load N0 with the static
 spin creep force; the rail supports carry the static wheel forces as preloads).
 
-Normal force (Hertz; Johnson, *Contact Mechanics*, 1985, sec. 4.2):
+Normal force (Hertz; Johnson, *Contact Mechanics*, 1985, sec. 4.2), with q_s the
+penetration relative to the approach delta_ref at the reference load N_ref:
 
-    N_s = C_H,s smax(p_s)^(3/2) + c_n p_s' step(p_s),   smax(p) = (p + sqrt(p^2 + eps^2)) / 2
+    N_s = N_ref q_s^(3/2) + c_n p_s' step(p_s),   q_s = smax(p_s) / delta_ref,s,
+    smax(p) = (p + sqrt(p^2 + eps^2)) / 2
+
+(N_ref q^1.5 = C_H p^1.5, C_H = N_ref / delta_ref^1.5).  The semi-axes follow the
+penetration, a = a_ref sqrt(q) (Hertz: a ~ N^(1/3) ~ delta^(1/2)), so the creep law sees
+the elastic contact patch without a cube root.
 
 The Hertz approach of an elliptical contact with semi-axes a_maj >= b_min under a load N is
 delta = 3 N K(e) / (2 pi a_maj E*), e^2 = 1 - (b_min / a_maj)^2, 1/E* = 2 (1 - nu^2) / E
 (two steel bodies).  With K(e) = pi / (2 M(1, b_min / a_maj)), M the arithmetic-geometric
 mean (Abramowitz & Stegun 17.6.1):
 
-    delta_ref = 3 N_ref / (4 a_maj E* M(1, b_min / a_maj)),   C_H = N_ref / delta_ref^(3/2)
+    delta_ref = 3 N_ref / (4 a_maj E* M(1, b_min / a_maj))
 
-from the table's semi-axes at N_ref for the current y_rel (a, b ~ N^(1/3), so C_H does not
-depend on the load).  delta0_s = (N0_s / C_H,s(0))^(2/3), N0_s the static normal load
-that carries the wheel load Q0.
+from the table's semi-axes at N_ref for the current y_rel (a column of the table,
+:func:`models.contact.hertz.hertz_approach`).  delta0_s = delta_ref,s(0) (N0_s / N_ref)^(2/3),
+N0_s the static normal load that carries the wheel load Q0.
 
 Tangential forces: the creep law of :class:`Wheelset` (Kalker or Polach) with the
 creepages of the wheel relative to the rail material (the rail's elastic velocity, not
@@ -61,23 +67,6 @@ from models.core import smooth
 
 SIDES = (("left", 1.0), ("right", -1.0))
 REFERENCE_ITERATIONS = 3
-AGM_ITERATIONS = 5  # the AGM converges quadratically: exact to rounding for b/a >= 0.05
-
-
-def arithmetic_geometric_mean(x, y, iterations: int = AGM_ITERATIONS):
-    """M(x, y) by the AGM iteration a' = (a + b)/2, b' = sqrt(a b) (SX or float)."""
-    for _ in range(iterations):
-        x, y = (x + y) / 2, ca.sqrt(x * y)
-    return (x + y) / 2
-
-
-def hertz_constant(a, b, reference_load, youngs_modulus: float, poisson: float):
-    """C_H (N/m^1.5) of N = C_H delta^(3/2) for the Hertz ellipse with semi-axes a, b at
-    ``reference_load`` (see the module docstring; SX or float)."""
-    e_star = youngs_modulus / (2 * (1 - poisson**2))
-    major, minor = ca.fmax(a, b), ca.fmin(a, b)
-    approach = 3 * reference_load / (4 * major * e_star * arithmetic_geometric_mean(1.0, minor / major))
-    return reference_load / approach**1.5
 
 
 def smooth_positive(x, eps):
@@ -155,12 +144,6 @@ class ElasticWheelset(Wheelset):
         return -self.reference[side][1]
 
     # -- normal contact ------------------------------------------------------------------------
-    def hertz(self, side: str, centred: bool = False):
-        """C_H of one wheel at the current position, or in the centred position (a number)."""
-        g = self.centred if centred else self.geometry
-        setup = self.table.setup
-        return hertz_constant(g[f"a_{side}"], g[f"b_{side}"], self.table.reference_load,
-                              setup.youngs_modulus, setup.poisson)
 
     def penetrations(self, angles: dict) -> dict[str, tuple]:
         """(p_s, p_s') of both wheels along their contact normals (module docstring)."""
@@ -171,15 +154,18 @@ class ElasticWheelset(Wheelset):
             rail = self.rails[side]
             gap = (g["z"] - c["z"]) + s * l0 * (g["phi"] - c["phi"]) + rail.r[2] - (self.q["z"] + s * l0 * self.q["roll"])
             gap_rate = (dz + s * l0 * dphi) * self.y_rel_rate + rail.v[2] - (self.qd["z"] + s * l0 * self.qd["roll"])
-            static = (self.reference[side][0] / float(self.hertz(side, centred=True))) ** (2.0 / 3.0)
+            static = c[f"approach_{side}"] * (self.reference[side][0] / self.table.reference_load) ** (2.0 / 3.0)
             cos_alpha = angles[side][1]
             out[side] = (static + cos_alpha * gap, cos_alpha * gap_rate)
         return out
 
-    def normal_force(self, side: str, penetration, rate):
+    def normal_force(self, side: str, penetration, rate) -> tuple[ca.SX, ca.SX]:
+        """(N, sqrt(q)): the normal force and the scale of the contact patch's semi-axes."""
         eps = self.penetration_eps
-        elastic = self.hertz(side) * smooth_positive(penetration, eps) ** 1.5
-        return elastic + self.c_n * rate * smooth.smooth_step(penetration, eps)
+        q = smooth_positive(penetration, eps) / self.geometry[f"approach_{side}"]
+        scale = ca.sqrt(q)
+        elastic = self.table.reference_load * q * scale
+        return elastic + self.c_n * rate * smooth.smooth_step(penetration, eps), scale
 
     # -- all wheel-rail forces -----------------------------------------------------------------
     def external_loads(self, force: ca.SX, moment: ca.SX) -> tuple[ca.SX, ca.SX]:
@@ -201,8 +187,8 @@ class ElasticWheelset(Wheelset):
             xi_x = 1 - r / r0 + (x_dot - r * spin_dot - s * l0 * psi_dot) / V
             xi_y = (y_dot + r * phi_dot - rail_elastic_rate - V * psi) / (V * g[f"cos_delta_{side}"])
             spin = psi_dot / V - s * g[f"sin_delta_{side}"] / r0
-            N = self.normal_force(side, *pen[side])
-            F_long, F_lat = self.creep(side, xi_x, xi_y, spin, N, V)
+            N, scale = self.normal_force(side, *pen[side])
+            F_long, F_lat = self.creep(side, xi_x, xi_y, spin, N, V, scale=scale)
             tangent, normal, point = frames[side]
             T = ca.vertcat(F_long, 0.0, 0.0) + F_lat * tangent
             wheel = T + N * normal

@@ -151,12 +151,14 @@ class Wheelset(RigidBody):
         det = m11 * m22 - m12 * m21
         return (fz * m22 - m12 * mx) / det, (m11 * mx - m21 * fz) / det
 
-    def creep(self, side: str, xi_x, xi_y, spin, N, V, geometry: Mapping | None = None):
+    def creep(self, side: str, xi_x, xi_y, spin, N, V, geometry: Mapping | None = None, scale=None):
         """Creep forces (longitudinal, lateral) of one wheel; the semi-axes of the table
-        scale with the load as Hertz says, a, b ~ N^(1/3); Kalker's coefficients depend on
-        a/b only and come from the table (at the current position, or ``geometry``)."""
+        scale with the load as Hertz says, a, b ~ N^(1/3) (or by ``scale``, if the caller
+        knows it); Kalker's coefficients depend on a/b only and come from the table (at the
+        current position, or ``geometry``)."""
         g = self.geometry if geometry is None else geometry
-        scale = (ca.fmax(N, 1.0) / self.table.reference_load) ** (1.0 / 3.0)
+        if scale is None:
+            scale = (ca.fmax(N, 1.0) / self.table.reference_load) ** (1.0 / 3.0)
         a, b = g[f"a_{side}"] * scale, g[f"b_{side}"] * scale
         C = (g[f"C11_{side}"], g[f"C22_{side}"], g[f"C23_{side}"])
         if self.creep_law == "kalker":

@@ -45,7 +45,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq
 
-from models.contact.hertz import STEEL_E, STEEL_NU, hertz_semi_axes
+from models.contact.hertz import STEEL_E, STEEL_NU, hertz_approach, hertz_semi_axes
 from models.contact.profiles import MM, Profile
 
 #: Tabulated columns that ``ContactTable.to_casadi()`` returns first.
@@ -53,11 +53,12 @@ OUTPUT_NAMES = ("r_left", "r_right", "delta_left", "delta_right", "phi", "z",
                 "a_left", "b_left", "a_right", "b_right")
 #: Derived columns that follow them: Kalker's coefficients of each contact (they depend
 #: on a/b only, which does not change with the load) and Polach's spin factor K_s (also a
-#: function of a/b), the slopes d(phi)/dy, dz/dy, and the sine and cosine of the contact
-#: angles (so that a vehicle model needs no trigonometry per contact).
+#: function of a/b), the slopes d(phi)/dy, dz/dy, the sine and cosine of the contact
+#: angles (so that a vehicle model needs no trigonometry per contact) and the Hertz
+#: approach at the reference load (:func:`models.contact.hertz.hertz_approach`).
 DERIVED_NAMES = ("C11_left", "C22_left", "C23_left", "C11_right", "C22_right", "C23_right",
                  "phi_slope", "z_slope", "sin_delta_left", "cos_delta_left", "sin_delta_right", "cos_delta_right",
-                 "Ks_left", "Ks_right")
+                 "Ks_left", "Ks_right", "approach_left", "approach_right")
 #: Outputs continued linearly beyond the table (geometry); the others are held constant.
 _EXTENDED = ("r_left", "r_right", "phi", "z")
 #: Smallest ratio of the curvature sums, min(A, B) / max(A, B): about a 1:10 ellipse.
@@ -187,6 +188,8 @@ class ContactTable:
             smooth.update(dict(zip((f"C11_{side}", f"C22_{side}", f"C23_{side}"), coefficients)))
             smooth[f"sin_delta_{side}"], smooth[f"cos_delta_{side}"] = np.sin(smooth[f"delta_{side}"]), np.cos(smooth[f"delta_{side}"])
             smooth[f"Ks_{side}"] = spin_factor(smooth[f"a_{side}"] / smooth[f"b_{side}"])
+            smooth[f"approach_{side}"] = hertz_approach(smooth[f"a_{side}"], smooth[f"b_{side}"], self.reference_load,
+                                                        self.setup.youngs_modulus, self.setup.poisson)
         smooth["phi_slope"] = np.gradient(smooth["phi"], self.y)
         smooth["z_slope"] = np.gradient(smooth["z"], self.y)
         names = self.output_names

@@ -64,3 +64,24 @@ def hertz_semi_axes(A: np.ndarray, B: np.ndarray, N: float | np.ndarray,
     a = np.where(along_x_is_major, m, n) * scale
     b = np.where(along_x_is_major, n, m) * scale
     return a, b
+
+
+AGM_ITERATIONS = 5  # the AGM converges quadratically: exact to rounding for b/a >= 0.05
+
+
+def arithmetic_geometric_mean(x, y, iterations: int = AGM_ITERATIONS):
+    """M(x, y) by the AGM iteration a' = (a + b)/2, b' = sqrt(a b) (floats or arrays)."""
+    for _ in range(iterations):
+        x, y = (x + y) / 2, np.sqrt(x * y)
+    return (x + y) / 2
+
+
+def hertz_approach(a, b, reference_load, youngs_modulus: float = STEEL_E, poisson: float = STEEL_NU):
+    """The approach delta_ref (m) of the Hertz ellipse with semi-axes a, b at
+    ``reference_load``: delta_ref = 3 N_ref / (4 a_maj E* M(1, b_min / a_maj)) (K(e) by the
+    arithmetic-geometric mean M, Abramowitz & Stegun 17.6.1), 1/E* = 2 (1 - nu^2) / E
+    (Johnson, Contact Mechanics, sec. 4.2); N = N_ref (delta / delta_ref)^(3/2).  Floats or
+    arrays."""
+    e_star = youngs_modulus / (2 * (1 - poisson**2))
+    major, minor = np.maximum(a, b), np.minimum(a, b)
+    return 3 * reference_load / (4 * major * e_star * arithmetic_geometric_mean(1.0, minor / major))

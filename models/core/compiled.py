@@ -164,16 +164,23 @@ class CompiledModel:
         return tuple(np.asarray(m) for m in self.jacobians(*self._args(x, z, u, p)))
 
     # -- time stepping -------------------------------------------------------------------------
-    def stepper(self, Ts: float, substeps: int = 1, chunk: int = 1):
+    def substeps(self, Ts: float, substeps: int = 1, min_speed: float | None = None) -> int:
+        """The RK4 sub-steps per sample period: ``substeps``, or more if the model declares
+        its longest stable step (option ``max_step``: seconds, or a function of the run's
+        lowest speed ``min_speed`` in m/s, None for the model's worst case)."""
+        rule = self.flat.options.get("max_step")
+        if not rule:
+            return int(substeps)
+        h = rule(min_speed) if callable(rule) else float(rule)
+        return max(int(substeps), math.ceil(Ts / h - 1e-9))
+
+    def stepper(self, Ts: float, substeps: int = 1, chunk: int = 1, min_speed: float | None = None):
         """Compiled advance over sample periods: (xz0, U, p) -> XZ, U of shape (nu, n)
         (inputs held over each sample), XZ the continuous states after each sample above
         the discrete states held during it.  With ``jit``: native code with a C loop over
         the samples, any n; on the virtual machine: the step mapped (``mapaccum``) over
-        n = ``chunk`` samples.  A model that declares its longest stable step (option
-        ``max_step``, s) gets at least ceil(Ts / max_step) sub-steps."""
-        max_step = self.flat.options.get("max_step")
-        if max_step:
-            substeps = max(int(substeps), math.ceil(Ts / max_step - 1e-9))
+        n = ``chunk`` samples.  Sub-steps: :meth:`substeps`."""
+        substeps = self.substeps(Ts, substeps, min_speed)
         native = self.jit and codegen.c_compiler() is not None
         key = ("step", float(Ts), int(substeps)) + (() if native else (int(chunk),))
         functions = self.kernel.functions

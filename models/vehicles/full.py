@@ -30,25 +30,27 @@ reference position (x = 0) is the static equilibrium on ideal track at every spe
 which the eigenvalue analysis and the track runs start from.
 
 Time step.  The fastest modes are the wheels on the rails through the Hertz stiffness
-(linearised k_H = 1.5 N0 / delta0 ~ 1.1e9 N/m against 250 kg of rail: ~330 Hz,
-|s| ~ 2100 1/s) and, at low speed, the creep damping between wheel and rail and of the
-wheelset spin (real eigenvalues down to -5900 1/s at 50 km/h on worn-0.40, -2800 1/s at
-220 km/h).  Classical RK4 is stable for |s h| up to about
-2.8: the model declares ``MAX_STEP`` (option ``max_step``) and the compiled step never
-takes sub-steps longer than it (:meth:`models.core.CompiledModel.stepper` refines the
-``substeps`` it is asked for), so that every analysis runs unchanged with its sample
-period.  The assembly (car body, bogies, secondary stage) is the lateral model's
+(about 405 Hz, s = -380 +- 2540j 1/s on worn-0.40 and 1:20, at every speed) and, at low
+speed, the creep damping between wheel and rail and of the wheelset spin (real
+eigenvalues ~ 1/V: -5900 1/s at 50 km/h, -2600 1/s at 120 km/h).  Classical RK4 is
+stable for |s h| up to about 2.8; :func:`max_step` keeps |s h| <= 2 at the lowest speed
+of a run (model option ``max_step``), and the compiled step never takes sub-steps longer
+than that (:meth:`models.core.CompiledModel.stepper` refines the ``substeps`` it is asked
+for), so that every analysis runs unchanged with its sample period: 1 ms samples get
+three sub-steps below about 150 km/h and two above (at 220 km/h, 0.5 ms sub-steps change
+the r.m.s. of H and of the body acceleration by less than 1e-4 against 1/6 ms).  The assembly (car body, bogies, secondary stage) is the lateral model's
 (:func:`models.vehicles.locomotive.assemble`); :func:`running_gear` is what differs.
 """
 from __future__ import annotations
 
 from collections.abc import Mapping
 
-from models.components import Motion, RigidBody, SpringDamper
+from models.components import KMH, Motion, RigidBody, SpringDamper
 from models.components.axlebox import AxleBox
 from models.components.bodies import GRAVITY
 from models.components.data_block import DataBlock
 from models.components.elastic_wheelset import SIDES, ElasticWheelset
+from models.components.wheelset import MIN_SPEED
 from models.components.rail import Rail, TrackSupport
 from models.core import System
 from models.data import Entry, load
@@ -60,8 +62,20 @@ FULL_DOFS = lateral.FIDELITY_DOFS["full"]
 MECHANICAL_DOF = 58
 #: sections of full.toml that become tunable parameters
 FULL_SECTIONS = ("axlebox", "rail", "wheel_rail", "drive")
-#: longest RK4 sub-step (s): |s h| <= 2 for the fastest modes, 5900 1/s at 50 km/h (module docstring)
-MAX_STEP = 1e-3 / 3
+#: the fastest eigenvalues (1/s): the Hertz contact mode, and the creep damping fitted as
+#: CREEP_OFFSET + CREEP_RATE CREEP_SPEED / V (module docstring: 5890, 3771 and 2585 1/s at 50, 80
+#: and 120 km/h; the fit gives 5950, 3831 and 2654)
+CONTACT_RATE, CREEP_OFFSET, CREEP_RATE, CREEP_SPEED = 2600.0, 300.0, 5650.0, 50 * KMH
+#: the lowest speed of the analyses (m/s): a run that does not say its speeds gets this step
+LOWEST_SPEED = 50 * KMH
+
+
+def max_step(min_speed: float | None = None) -> float:
+    """The longest RK4 sub-step (s) for a run whose speed stays above ``min_speed`` (m/s):
+    h = 2 / max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE CREEP_SPEED / V), so |s h| <= 2 for
+    the fastest modes (module docstring).  None: the lowest speed of the analyses, 50 km/h."""
+    speed = LOWEST_SPEED if min_speed is None else max(float(min_speed), MIN_SPEED)
+    return 2.0 / max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE * CREEP_SPEED / speed)
 
 
 def parameter_entries(overrides: Mapping[str, float] | None = None) -> dict[str, Entry]:

@@ -122,7 +122,7 @@ def build(fidelity: str = "lateral", contact: str = "worn-0.40", creep_law: str 
     if fidelity == "full":
         from models.vehicles import full
         return assemble("full", contact, creep_law, strategy, lag, yaw_damper, full.parameter_entries(overrides),
-                        TUNABLE_SECTIONS + full.FULL_SECTIONS, full.running_gear, max_step=full.MAX_STEP)
+                        TUNABLE_SECTIONS + full.FULL_SECTIONS, full.running_gear, max_step=full.max_step)
     if fidelity not in FIDELITY_DOFS:
         raise ValueError(f"unknown fidelity {fidelity!r}; choose from {sorted(FIDELITY_DOFS)}")
     return assemble(fidelity, contact, creep_law, strategy, lag, yaw_damper, parameter_entries(overrides),
@@ -130,7 +130,7 @@ def build(fidelity: str = "lateral", contact: str = "worn-0.40", creep_law: str 
 
 
 def assemble(fidelity: str, contact: str, creep_law: str, strategy: str, lag: bool, yaw_damper: str,
-             entries: dict[str, Entry], sections: tuple[str, ...], running_gear, max_step: float | None = None) -> System:
+             entries: dict[str, Entry], sections: tuple[str, ...], running_gear, max_step=None) -> System:
     """Car body, two bogies and their secondary suspension; ``running_gear(...)`` adds one
     wheelset with what joins it to its bogie frame (and, in the full model, its rails)."""
     if yaw_damper not in YAW_DAMPERS:
