@@ -15,6 +15,8 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from timing import timed
+
 from analysis.simulate import simulate, simulate_cvodes
 from models.vehicles.examples import mass_chain
 
@@ -27,16 +29,6 @@ def build():
     return model, x0
 
 
-def timed(fn, repeats: int = 3):
-    """Best wall time of ``repeats`` runs (the usual timeit rule: noise only adds)."""
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - start)
-    return best
-
-
 def main() -> None:
     model, x0 = build()
     vm = model.flat.compile(jit=False)
@@ -46,14 +38,14 @@ def main() -> None:
     print(f"compile (JIT, once, cached on disk afterwards): {time.perf_counter() - t0:.2f} s")
     simulate(vm, 1.0, DT, x0=x0, decimate=4, outputs=[])
     rows = {}
-    rows["(a) JIT RK4"] = T_END / timed(lambda: simulate(model, T_END, DT, x0=x0, decimate=4, outputs=[]))
+    rows["(a) JIT RK4"] = T_END / timed(lambda: simulate(model, T_END, DT, x0=x0, decimate=4, outputs=[]), repeats=3)[0]
     span = 5.0
-    rows["(b) VM RK4"] = span / timed(lambda: simulate(vm, span, DT, x0=x0, decimate=4, outputs=[]))
-    rows["(c) CVODES"] = span / timed(lambda: simulate_cvodes(vm, span, 4 * DT, x0=x0, rtol=1e-6, atol=1e-9))
+    rows["(b) VM RK4"] = span / timed(lambda: simulate(vm, span, DT, x0=x0, decimate=4, outputs=[]), repeats=3)[0]
+    rows["(c) CVODES"] = span / timed(lambda: simulate_cvodes(vm, span, 4 * DT, x0=x0, rtol=1e-6, atol=1e-9), repeats=3)[0]
     p, z, u = model.params(), model.discrete_states(), model.inputs()
     rhs = lambda t, x: np.asarray(model.f(x, z, u, p)).ravel()  # noqa: E731
     grid = np.arange(0, span, 4 * DT)
-    rows["(d) solve_ivp RK45"] = span / timed(lambda: solve_ivp(rhs, (0, span), x0, t_eval=grid, rtol=1e-6, atol=1e-9))
+    rows["(d) solve_ivp RK45"] = span / timed(lambda: solve_ivp(rhs, (0, span), x0, t_eval=grid, rtol=1e-6, atol=1e-9), repeats=3)[0]
     base = rows["(d) solve_ivp RK45"]
     print(f"{'method':<22s} {'x real time':>12s} {'ratio to (d)':>13s}")
     for name, rtf in rows.items():

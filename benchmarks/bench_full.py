@@ -7,21 +7,11 @@ at low speed, see models/vehicles/full.py): 0.5 ms at 220 km/h.
 """
 from __future__ import annotations
 
-import time
+from timing import timed
 
 from analysis.simulate import run_on_track
 from models.track import synthesize
 from models.vehicles.locomotive import locomotive
-
-
-def timed(fn, repeats: int = 1):
-    """(best wall time of ``repeats`` runs, the last result)."""
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - start)
-    return best, out
 
 
 def main() -> None:

@@ -8,25 +8,15 @@ of (1)-(3) are the best of three runs.
 """
 from __future__ import annotations
 
-import time
-
 import numpy as np
+
+from timing import timed
 
 from analysis.critical_speed import ramp_down
 from analysis.simulate import run_on_track
 from analysis.stability import eigenvalues_vs_speed
 from models.track import synthesize
 from models.vehicles.locomotive import locomotive
-
-
-def timed(fn, repeats: int = 1):
-    """(best wall time of ``repeats`` runs, the last result)."""
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - start)
-    return best, out
 
 
 def main() -> None:
