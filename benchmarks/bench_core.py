@@ -15,7 +15,7 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from timing import timed
+from _timing import timed
 
 from analysis.simulate import simulate, simulate_cvodes
 from models.vehicles.examples import mass_chain

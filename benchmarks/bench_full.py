@@ -7,7 +7,7 @@ at low speed, see models/vehicles/full.py): 0.5 ms at 220 km/h.
 """
 from __future__ import annotations
 
-from timing import timed
+from _timing import timed
 
 from analysis.simulate import run_on_track
 from models.track import synthesize

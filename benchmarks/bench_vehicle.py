@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from timing import timed
+from _timing import timed
 
 from analysis.critical_speed import ramp_down
 from analysis.simulate import run_on_track

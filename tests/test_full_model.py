@@ -150,15 +150,13 @@ def test_fastest_mode_within_the_step():
 
 def test_linear_critical_speed_close_to_lateral():
     """Linear critical speed on the cone of conicity 0.2 (viscous yaw dampers), full against
-    lateral.  The full model is lower because (i) the rails are elastic (40 MN/m lateral
-    per wheel, 250 kg): the creep forces act on a compliant rail, about 4 % of the
-    difference (stiff light rails: 250 km/h instead of 240 km/h with Kalker);
-    (ii) the remaining ~12 % comes from the wheelset's own vertical and roll dynamics on
-    the Hertz springs against the lateral model's kinematic roll and quasi-static loads
-    (not pinned down further: neither the roll inertia, the gyroscopic roll moment, the
-    contact damping, the primary vertical stiffness or damping, the bearing, the drive
-    coupling nor the axle-box mass changes it by more than 1 %).  Documented difference,
-    checked here within 20 %."""
+    lateral: 206 against 245 km/h (Polach), 240 against 285 km/h (Kalker), the same mode.
+    Measured with Kalker: rigid rails raise the full model by 13 km/h; its vertical
+    suspension moves it (primary vertical x 100: 224, x 0.1: 244; secondary vertical x 100:
+    247 km/h) while the lateral model stays at 283-287; traction link, drive coupling,
+    bearings, contact damping and pitch inertias change it by less than 1.5 %.  The gap is
+    the coupling of lateral with vertical and roll motion through the suspension, which the
+    lateral model leaves out (README).  Documented difference, checked here within 20 %."""
     speeds = np.arange(50, 501, 10) / 3.6
     full = locomotive("full", contact="cone-0.2", yaw_damper="viscous", jit=False)
     lateral = locomotive("lateral", contact="cone-0.2", yaw_damper="viscous", jit=False)
