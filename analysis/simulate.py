@@ -407,28 +407,33 @@ def run_on_track(model: CompiledModel, track, speed: float | SpeedProfile, lengt
     return vehicle_quantities(model, ds, profile)
 
 
-def _stacked(ds: xr.Dataset, names: list[str], dim: str, labels: list[str], **attrs) -> xr.DataArray:
-    """The variables ``names`` of a run as one (time, dim) array labelled ``labels``."""
-    return xr.DataArray(np.vstack([ds[n].values for n in names]).T, dims=("time", dim), coords={dim: labels},
-                        attrs=attrs)
+def _stacked(ds: xr.Dataset, names: list[str], dim: str, **attrs) -> xr.Variable:
+    """The variables ``names`` of a run as one (time, dim) array."""
+    return xr.Variable(("time", dim), np.vstack([ds[n].values for n in names]).T, attrs)
 
 
 def vehicle_quantities(model: CompiledModel, ds: xr.Dataset, profile: SpeedProfile) -> xr.Dataset:
     """Collect the evaluated quantities of a vehicle run under named dimensions."""
     layout = model.flat.options["layout"]
     t = ds.time.values
-    new = {"distance": ("time", profile.distance(t), {"units": "m"}),
-           "speed": ("time", profile.speed(t), {"units": "m/s"})}
+    new = {"distance": xr.Variable("time", profile.distance(t), {"units": "m"}),
+           "speed": xr.Variable("time", profile.speed(t), {"units": "m/s"})}
     boxes = layout["axleboxes"]
-    new["H"] = _stacked(ds, [b["output"] for b in boxes], "axlebox", [b["label"] for b in boxes], units="N")
-    new["body_acc_cab"] = ds[layout["cab_acceleration"]].assign_attrs(units="m/s^2")
+    wheelsets = [w["name"] for w in layout["wheelsets"]]
+    sides = [(w, side) for w in wheelsets for side in ("left", "right")]
+    labels = {"axlebox": [b["label"] for b in boxes], "wheelset": wheelsets,
+              "wheel": [f"{w}.{side}" for w, side in sides]}
+    new["H"] = _stacked(ds, [b["output"] for b in boxes], "axlebox", units="N")
+    new["body_acc_cab"] = ds[layout["cab_acceleration"]].variable.copy(deep=False)
+    new["body_acc_cab"].attrs["units"] = "m/s^2"
     dampers = layout["yaw_dampers"]
     if dampers:  # semi-active (MR) dampers only
+        labels["damper"] = dampers
         for name, out in (("damper_force", "force"), ("piston_velocity", "piston_velocity"), ("damper_on", "on")):
-            new[name] = _stacked(ds, [f"{d}.{out}" for d in dampers], "damper", dampers)
-    wheelsets = [w["name"] for w in layout["wheelsets"]]
-    new["wheelset_y"] = _stacked(ds, [f"{w}.y_rel" for w in wheelsets], "wheelset", wheelsets, units="m")
-    sides = [(w, side) for w in wheelsets for side in ("left", "right")]
-    new["YQ"] = _stacked(ds, [f"{w}.YQ_{side}" for w, side in sides], "wheel", [f"{w}.{side}" for w, side in sides])
-    ds = ds.assign(new)  # one merge
-    return ds
+            new[name] = _stacked(ds, [f"{d}.{out}" for d in dampers], "damper")
+    new["wheelset_y"] = _stacked(ds, [f"{w}.y_rel" for w in wheelsets], "wheelset", units="m")
+    new["YQ"] = _stacked(ds, [f"{w}.YQ_{side}" for w, side in sides], "wheel")
+    # one Dataset from the variables as they are (a merge would copy and align each of them)
+    data = {name: ds.variables[name] for name in ds.data_vars}
+    coords = {name: ds.variables[name] for name in ds.coords}
+    return xr.Dataset({**data, **new}, coords={**coords, **labels}, attrs=ds.attrs)
