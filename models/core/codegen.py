@@ -10,7 +10,10 @@ machine, and a warning says so once.
 A time step compiles with its own driver loop (:func:`jit_stepper`): the step is applied
 n times in C, each result written straight into its column of the output, so a chunk of
 any length costs one call and no copies.  ``-fno-semantic-interposition`` lets the
-compiler inline CasADi's small helpers (casadi_sq, casadi_fmax) that are global symbols.
+compiler inline CasADi's small helpers (casadi_sq, casadi_fmax) that are global symbols;
+reassociation lets it vectorise and fuse the long sums of the rhs (results change at the
+level of rounding, 1e-11 after 2 s of a locomotive run; the same build gives the same
+numbers).
 """
 from __future__ import annotations
 
@@ -28,7 +31,11 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fno-math-errno", "-fno-semantic-interposition")
+#: -O3 for the processor it runs on; no errno from libm; CasADi's helpers may inline; and the
+#: floating-point reassociations of -ffast-math that keep NaN and Inf semantics (no
+#: -ffinite-math-only): a diverging run still shows up as non-finite states
+FLAGS = ("-O3", "-march=native", "-fPIC", "-shared", "-fno-math-errno", "-fno-semantic-interposition",
+         "-fno-trapping-math", "-fno-signed-zeros", "-fassociative-math", "-freciprocal-math")
 
 
 @lru_cache(maxsize=1)
