@@ -9,6 +9,7 @@ import pytest
 from analysis.simulate import simulate
 from models.components import Ground, MaxwellElement, RigidBody
 from models.core import System, codegen
+from models.vehicles.examples import mass_chain
 
 
 def test_maxwell_element_relaxes_with_time_constant_c_over_k():
@@ -54,3 +55,16 @@ def test_without_a_compiler_the_virtual_machine_runs_and_says_so_once(monkeypatc
         warnings.simplefilter("error")
         codegen.jit(fun)  # no second warning
     assert float(same(0.5)) == pytest.approx(math.sin(0.5))
+
+
+def test_without_a_compiler_simulation_maps_the_step_on_the_virtual_machine(monkeypatch):
+    monkeypatch.setattr(codegen, "c_compiler", lambda: None)
+    monkeypatch.setattr(codegen, "_warned", False)
+    model = mass_chain(2, mass=1.0, k=100.0).flatten().compile(jit=True)
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        stepper = model.stepper(1e-3, 1, 50)
+    assert isinstance(stepper, ca.Function)  # mapaccum over the chunk, not a native loop
+    x0 = model.states({"m2.y": 0.01})
+    ds = simulate(model, 0.2, 1e-3, x0=x0, chunk=50)
+    reference = simulate(mass_chain(2, mass=1.0, k=100.0).flatten().compile(jit=False), 0.2, 1e-3, x0=x0, chunk=50)
+    assert np.array_equal(ds["m2.y"].values, reference["m2.y"].values)
