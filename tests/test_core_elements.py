@@ -43,6 +43,20 @@ def test_native_code_is_cached_on_disk(tmp_path, monkeypatch):
     assert second(np.array([1.0, 2.0, 3.0])).ravel() == pytest.approx([1.0, 4.0, 9.0])
 
 
+def test_native_function_maps_over_points_like_casadi(tmp_path, monkeypatch):
+    monkeypatch.setenv("RAILSTAB_CACHE", str(tmp_path))
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p")
+    fun = ca.Function("scaled_outer", [x, p], [p * x @ x.T])      # a (2, 2) output per point
+    native = codegen.jit(fun)
+    X = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
+    expected = np.asarray(fun.map(3)(X, 2.0))                     # p shared by the three points
+    assert np.array_equal(native(X, 2.0), expected)
+    assert np.array_equal(native(X, [[2.0, 2.0, 2.0]]), expected)  # p given per point
+    assert np.array_equal(native(X[:, 1], 2.0), expected[:, 2:4])  # one point
+    with pytest.raises(ValueError, match="points"):
+        native(X, [[1.0, 2.0]])
+
+
 def test_without_a_compiler_the_virtual_machine_runs_and_says_so_once(monkeypatch):
     monkeypatch.setattr(codegen, "c_compiler", lambda: None)
     monkeypatch.setattr(codegen, "_warned", False)

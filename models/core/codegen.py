@@ -77,51 +77,83 @@ def warn_no_compiler() -> None:
         _warned = True
 
 
-class NativeFunction:
-    """A compiled Function called through ctypes on numpy arrays: no DM conversion, the
-    results are written straight into numpy buffers (dense inputs and outputs in column-
-    major order, the CasADi convention)."""
+class _NativeLibrary:
+    """A compiled library of one CasADi Function, with the work arrays it needs."""
 
     def __init__(self, fun: ca.Function, lib_path: Path):
         self._name = fun.name()
         self._lib = ctypes.CDLL(str(lib_path))
-        name = fun.name()
-        self._eval = getattr(self._lib, name)
-        self._eval.restype = ctypes.c_int
-        sizes = [ctypes.c_longlong() for _ in range(4)]
-        getattr(self._lib, f"{name}_work")(*[ctypes.byref(v) for v in sizes])
-        n_arg, n_res, n_iw, n_w = (v.value for v in sizes)
-        self.in_shapes = [fun.size_in(i) for i in range(fun.n_in())]
-        self.out_shapes = [fun.size_out(i) for i in range(fun.n_out())]
-        for i in range(fun.n_in()):
-            if not fun.sparsity_in(i).is_dense():
-                raise ValueError(f"{name}: input {i} is not dense")
-        for i in range(fun.n_out()):
-            if not fun.sparsity_out(i).is_dense():
-                raise ValueError(f"{name}: output {i} is not dense (densify it before compiling)")
-        self._arg = (ctypes.c_void_p * max(n_arg, 1))()
-        self._res = (ctypes.c_void_p * max(n_res, 1))()
-        self._iw = np.zeros(max(n_iw, 1), dtype=np.int64)
-        self._w = np.zeros(max(n_w, 1), dtype=np.float64)
+        self._iw = np.zeros(max(fun.sz_iw(), 1), dtype=np.int64)
+        self._w = np.zeros(max(fun.sz_w(), 1), dtype=np.float64)
 
     def name(self) -> str:
         return self._name
 
+    def _entry(self, suffix: str, n_pointers: int):
+        entry = getattr(self._lib, f"{self._name}_{suffix}")
+        entry.restype = ctypes.c_int
+        entry.argtypes = [ctypes.c_void_p] * n_pointers + [ctypes.c_longlong] + [ctypes.c_void_p] * 2
+        return entry
+
+
+_MAP_DRIVER = """
+/* railstab: the Function at n points, input i advancing by arg_stride[i] values per point
+   (0: the same input for all), output i by res_stride[i] */
+CASADI_SYMBOL_EXPORT int {name}_map(const casadi_real** arg0, const casadi_int* arg_stride, casadi_real** res0,
+                                    const casadi_int* res_stride, casadi_int n, casadi_int* iw, casadi_real* w) {{
+  const casadi_real* arg[{n_arg}];
+  casadi_real* res[{n_res}];
+  casadi_int i, k;
+  for (i = 0; i < {n_arg}; ++i) arg[i] = 0;
+  for (i = 0; i < {n_res}; ++i) res[i] = 0;
+  for (k = 0; k < n; ++k) {{
+    for (i = 0; i < {n_in}; ++i) arg[i] = arg0[i] + k * arg_stride[i];
+    for (i = 0; i < {n_out}; ++i) res[i] = res0[i] + k * res_stride[i];
+    if ({name}(arg, res, iw, w, 0)) return 1;
+  }}
+  return 0;
+}}
+"""
+
+
+class NativeFunction(_NativeLibrary):
+    """A compiled Function called through ctypes on numpy arrays, the results written
+    straight into numpy buffers (dense, column-major, the CasADi convention).  Like a
+    CasADi map it evaluates at n points in one call (a C loop): an input given with n times
+    its columns advances per point, one given with its own shape is shared by all, and
+    each output comes back with n times its columns, the points side by side."""
+
+    def __init__(self, fun: ca.Function, lib_path: Path):
+        super().__init__(fun, lib_path)
+        self.in_shapes = [fun.size_in(i) for i in range(fun.n_in())]
+        self.out_shapes = [fun.size_out(i) for i in range(fun.n_out())]
+        for kind, sparsity, count in (("input", fun.sparsity_in, fun.n_in()), ("output", fun.sparsity_out, fun.n_out())):
+            for i in range(count):
+                if not sparsity(i).is_dense():
+                    raise ValueError(f"{self._name}: {kind} {i} is not dense (densify it before compiling)")
+        self._map = self._entry("map", 4)
+
     def __call__(self, *args):
-        inputs = []
-        for i, (a, shape) in enumerate(zip(args, self.in_shapes)):
+        arrays, points = [], []
+        for i, (a, (rows, cols)) in enumerate(zip(args, self.in_shapes)):
             a = np.asarray(a, dtype=np.float64)
-            if a.size != shape[0] * shape[1]:
-                raise ValueError(f"{self.name()}: input {i} has {a.size} values, expected shape {shape}")
-            a = np.asfortranarray(a.reshape(shape, order="F") if a.ndim < 2 else a)
-            inputs.append(a)
-            self._arg[i] = a.ctypes.data
-        outputs = [np.empty(shape, order="F") for shape in self.out_shapes]
-        for i, out in enumerate(outputs):
-            self._res[i] = out.ctypes.data
-        if self._eval(self._arg, self._res, self._iw.ctypes.data_as(ctypes.c_void_p),
-                      self._w.ctypes.data_as(ctypes.c_void_p), 0):
-            raise RuntimeError(f"{self.name()}: evaluation failed")
+            a = a.reshape((rows, cols), order="F") if a.ndim < 2 and a.size == rows * cols else a
+            if a.ndim != 2 or a.shape[0] != rows or (cols and a.shape[1] % cols) or (not cols and a.shape[1] > 1):
+                raise ValueError(f"{self._name}: input {i} has shape {a.shape}, expected ({rows}, {cols}) "
+                                 f"or ({rows}, n x {cols})")
+            arrays.append(np.asfortranarray(a))
+            points.append(a.shape[1] // cols if cols else 1)
+        n = max(points, default=1)
+        if any(k not in (1, n) for k in points):
+            raise ValueError(f"{self._name}: inputs for {sorted(set(points))} points, expected 1 or one count n")
+        outputs = [np.empty((rows, cols * n), order="F") for rows, cols in self.out_shapes]
+        arg = (ctypes.c_void_p * len(arrays))(*[a.ctypes.data for a in arrays])
+        res = (ctypes.c_void_p * len(outputs))(*[o.ctypes.data for o in outputs])
+        arg_stride = np.array([r * c if k > 1 else 0 for (r, c), k in zip(self.in_shapes, points)], dtype=np.int64)
+        res_stride = np.array([r * c for r, c in self.out_shapes], dtype=np.int64)
+        if self._map(ctypes.addressof(arg), arg_stride.ctypes.data, ctypes.addressof(res), res_stride.ctypes.data,
+                     n, self._iw.ctypes.data, self._w.ctypes.data):
+            raise RuntimeError(f"{self._name}: evaluation failed")
         return outputs[0] if len(outputs) == 1 else tuple(outputs)
 
 
@@ -155,7 +187,9 @@ def jit(fun: ca.Function):
     if c_compiler() is None:
         warn_no_compiler()
         return fun
-    return NativeFunction(fun, _library(fun.name(), _source(fun)))
+    driver = _MAP_DRIVER.format(name=fun.name(), n_arg=max(fun.sz_arg(), 1), n_res=max(fun.sz_res(), 1),
+                                n_in=fun.n_in(), n_out=fun.n_out())
+    return NativeFunction(fun, _library(fun.name(), _source(fun) + driver))
 
 
 _DRIVER = """
@@ -177,23 +211,15 @@ CASADI_SYMBOL_EXPORT int {name}_run(const casadi_real* xz0, const casadi_real* U
 """
 
 
-class NativeStepper:
+class NativeStepper(_NativeLibrary):
     """A step Function (xz, u, p) -> xz_next compiled with a C loop over samples:
     ``stepper(xz0, U, p)`` returns XZ, column k the state after sample k, for U of any
     number of columns (inputs held over each sample)."""
 
     def __init__(self, step: ca.Function, lib_path: Path):
-        self._name = step.name()
-        self._lib = ctypes.CDLL(str(lib_path))
-        self._run = getattr(self._lib, f"{self._name}_run")
-        self._run.restype = ctypes.c_int
-        self._run.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_longlong] + [ctypes.c_void_p] * 2
+        super().__init__(step, lib_path)
+        self._run = self._entry("run", 4)
         self.nxz, self.nu, self.np = (step.size1_in(i) for i in range(3))
-        self._iw = np.zeros(max(step.sz_iw(), 1), dtype=np.int64)
-        self._w = np.zeros(max(step.sz_w(), 1), dtype=np.float64)
-
-    def name(self) -> str:
-        return self._name
 
     def __call__(self, xz0, U, p) -> np.ndarray:
         xz0 = np.ascontiguousarray(xz0, dtype=np.float64).ravel()

@@ -142,22 +142,17 @@ class CompiledModel:
 
     def state_jacobian_map(self, n: int):
         """A = df/dx at n operating points in one call: (X, Z, U, P) of n columns each (or
-        one, broadcast) -> the n matrices side by side, (nx, n nx).  With ``jit`` the
-        single-point Jacobian is native code (compiled once for any n)."""
-        if not (self.jit and codegen.c_compiler() is not None):
-            key = ("A", int(n))
+        one, shared) -> the n matrices side by side, (nx, n nx).  Native: one compiled
+        Jacobian for any n (a C loop over the points); on the VM: its map over n."""
+        if self.native:
+            key = ("A",)
             if key not in self.kernel.functions:
-                self.kernel.functions[key] = self.kernel.state_jacobian.map(n)
+                self.kernel.functions[key] = self._native(self.kernel.state_jacobian)
             return self.kernel.functions[key]
-        if ("A",) not in self.kernel.functions:
-            self.kernel.functions[("A",)] = codegen.jit(self.kernel.state_jacobian)
-        single = self.kernel.functions[("A",)]
-
-        def mapped(*args):
-            cols = [np.asarray(a, dtype=float) for a in args]
-            cols = [c[:, None] if c.ndim == 1 else c for c in cols]
-            return np.hstack([single(*(c[:, k] if c.shape[1] > 1 else c[:, 0] for c in cols)) for k in range(n)])
-        return mapped
+        key = ("A", int(n))
+        if key not in self.kernel.functions:
+            self.kernel.functions[key] = self.kernel.state_jacobian.map(n)
+        return self.kernel.functions[key]
 
     def linearize(self, x=None, z=None, u=None, p=None) -> tuple[np.ndarray, ...]:
         """(A, B, C, D) at an operating point (discrete states held)."""
@@ -181,7 +176,7 @@ class CompiledModel:
         the samples, any n; on the virtual machine: the step mapped (``mapaccum``) over
         n = ``chunk`` samples.  Sub-steps: :meth:`substeps`."""
         substeps = self.substeps(Ts, substeps, min_speed)
-        native = self.jit and codegen.c_compiler() is not None
+        native = self.native
         key = ("step", float(Ts), int(substeps)) + (() if native else (int(chunk),))
         functions = self.kernel.functions
         if key not in functions:
@@ -200,23 +195,29 @@ class CompiledModel:
 
     def output_map(self, n: int, names: tuple[str, ...] | None = None) -> ca.Function:
         """Outputs (all, or the ``names`` in that order) at ``n`` samples at once:
-        (X, Z, U, p) -> Y, columns per sample."""
+        (X, Z, U, p) -> Y, columns per sample.  Native: one compiled function for any n."""
         rows = tuple(range(self.ny)) if names is None else tuple(self.index("y", k) for k in names)
-        key = ("outputs", int(n), rows)
+        key = ("outputs", rows) if self.native else ("outputs", int(n), rows)
         functions = self.kernel.functions
         if key not in functions:
             fx = self.flat
-            h = ca.Function("h_rows", [fx.x, fx.z, fx.u, fx.p], [fx.y[list(rows)]])
-            X, Z, U = ca.MX.sym("X", self.nx, n), ca.MX.sym("Z", self.nz, n), ca.MX.sym("U", self.nu, n)
-            p = ca.MX.sym("p", self.np)
-            Y = h.map(n)(X, Z, U, ca.repmat(p, 1, n)) if n > 1 else h(X, Z, U, p)
             tag = "" if names is None else "_" + hashlib.sha1(repr(rows).encode()).hexdigest()[:8]
-            functions[key] = self._native(ca.Function(f"{_cname(self.name)}_outputs{n}{tag}", [X, Z, U, p], [Y]))
+            h = ca.Function(f"{_cname(self.name)}_outputs{tag}", [fx.x, fx.z, fx.u, fx.p], [fx.y[list(rows)]])
+            if self.native:
+                functions[key] = self._native(h)
+            else:
+                X, Z, U = ca.MX.sym("X", self.nx, n), ca.MX.sym("Z", self.nz, n), ca.MX.sym("U", self.nu, n)
+                p = ca.MX.sym("p", self.np)
+                Y = h.map(n)(X, Z, U, ca.repmat(p, 1, n))
+                functions[key] = ca.Function(f"{_cname(self.name)}_outputs{n}{tag}", [X, Z, U, p], [Y])
         return functions[key]
 
-    def _native(self, fun: ca.Function) -> ca.Function:
-        if not self.jit:
-            return fun
+    @property
+    def native(self) -> bool:
+        """Whether this model runs as native code (``jit`` and a C compiler present)."""
+        return self.jit and codegen.c_compiler() is not None
+
+    def _native(self, fun: ca.Function):
         self.kernel.build_count += 1
         return codegen.jit(fun)
 
