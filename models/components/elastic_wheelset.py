@@ -56,12 +56,12 @@ wheelset and the flanging wheel's rail.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import casadi as ca
 
 from models.components.bodies import DOFS
-from models.components.wheelset import MIN_SPEED, Wheelset
+from models.components.wheelset import MIN_SPEED, SPIN_INERTIA, Wheelset
 from models.contact.geometry import ContactTable
 from models.core import smooth
 
@@ -83,23 +83,21 @@ class ElasticWheelset(Wheelset):
 
     EQUATIONS = Wheelset.EQUATIONS[:1] + (
         "y_rel = y - (y_rL + y_rR)/2;  p_s = delta0_s + cos(alpha_s) (z_tab + s l0 phi_tab + z_r,s - z - s l0 phi)",
-        "N_s = C_H,s(y_rel) smax(p_s)^1.5 + c_n p_s' step(p_s)   (Hertz)",
+        "N_s = N_ref q_s^1.5 + c_n p_s' step(p_s),  q_s = smax(p_s)/delta_ref,s(y_rel)   (Hertz);  a, b ~ sqrt(q_s)",
         "xi_x = 1 - r/r0 + (x' - r theta' - s l0 psi')/V,  xi_y = (y' + r phi' - y_r,s'(elastic) - V psi)/(V cos delta)",
         "F_creep = creep_law(xi_x, xi_y, spin, N, a, b, V);  rails take -F",
         "M_gyro = I_yy Omega (psi', 0, -phi')",
     )
 
-    def __init__(self, name: str, table: ContactTable, mass, inertia: Sequence, position=(0.0, 0.0, 0.0),
-                 creep_law: str = "polach", friction: Mapping | None = None, spin_inertia=300.0,
-                 flange_stiffness=None, wheel_load=None, contact_damping=0.0, penetration_eps: float = 1e-7,
-                 sources: Mapping[str, str] | None = None):
-        if wheel_load is None:
-            raise ValueError(f"wheelset {name!r}: the static wheel load Q0 (N) is needed for the static approach")
-        inertia = (inertia[0], spin_inertia, inertia[2])  # the spin perturbation is the pitch DoF
+    def __init__(self, name: str, table: ContactTable, mass, inertia: Sequence, *, wheel_load,
+                 contact_damping=0.0, penetration_eps: float = 1e-7, **options):
+        """``wheel_load``: the static wheel load Q0 (N) of the static approach; ``options``:
+        those of :class:`Wheelset` (position, creep law, friction, spin inertia, flange)."""
+        spin = options.get("spin_inertia", SPIN_INERTIA)
+        inertia = (inertia[0], spin, inertia[2])  # the spin perturbation is the pitch DoF
         self.wheel_load = wheel_load
         self.penetration_eps = float(penetration_eps)
-        super().__init__(name, table, mass, inertia, position, creep_law, friction, spin_inertia,
-                         flange_stiffness, sources)
+        super().__init__(name, table, mass, inertia, **options)
         self.c_n = self.parameter("c_contact", contact_damping, "N*s/m", (0.0, float("inf")),
                                   "normal contact damping per wheel")
         self.reference = {side: self.reference_contact(side) for side, _ in SIDES}

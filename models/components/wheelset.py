@@ -47,6 +47,7 @@ from models.contact.polach import PolachParams, polach_forces
 
 CREEP_LAWS = ("polach", "kalker")
 MIN_SPEED = 0.5  # m/s, creepages are divided by max(V, MIN_SPEED)
+SPIN_INERTIA = 300.0  # kg m^2, default moment of inertia of a wheelset about its axle
 
 
 class Wheelset(RigidBody):
@@ -64,7 +65,7 @@ class Wheelset(RigidBody):
     )
 
     def __init__(self, name: str, table: ContactTable, mass, inertia: Sequence, position=(0.0, 0.0, 0.0),
-                 creep_law: str = "polach", friction: Mapping | None = None, spin_inertia=300.0,
+                 creep_law: str = "polach", friction: Mapping | None = None, spin_inertia=SPIN_INERTIA,
                  flange_stiffness=None, sources: Mapping[str, str] | None = None):
         if creep_law not in CREEP_LAWS:
             raise ValueError(f"wheelset {name!r}: unknown creep law {creep_law!r}; choose from {CREEP_LAWS}")

@@ -101,10 +101,8 @@ def running_gear(loco: System, bogie: System, frame: RigidBody, motion: Motion, 
     wheel_load = static_wheel_load(mass)
     ws = bogie.add(ElasticWheelset(
         f"ws{number}", table, mass["wheelset"] - 2 * box["mass"], (mass["wheelset_Ixx"], 0.0, mass["wheelset_Izz"]),
-        position=(x_ws, 0.0, r0), creep_law=creep_law, spin_inertia=mass["wheelset_Iyy"],
-        friction=lateral.wheelset_friction(data),
-        flange_stiffness=data["flange"]["stiffness"], wheel_load=wheel_load,
-        contact_damping=data["wheel_rail"]["c_contact"]))
+        wheel_load=wheel_load, contact_damping=data["wheel_rail"]["c_contact"],
+        **lateral.wheelset_options(data, x_ws, r0, creep_law)))
     loco.connect(motion.speed, ws.V)
     drive = data["drive"]
     coupling = bogie.add(SpringDamper(f"drive_{number}", k_rot=(0, drive["k_torsion"], 0),

@@ -167,9 +167,12 @@ def assemble(fidelity: str, contact: str, creep_law: str, strategy: str, lag: bo
     return loco
 
 
-def wheelset_friction(data: dict) -> dict:
-    """The tunable friction and Polach parameters, for the wheelsets."""
-    return {k: data["contact"][k] for k in ("mu0", "A", "B", "kA", "kS")}
+def wheelset_options(data: dict, x_ws: float, r0: float, creep_law: str) -> dict:
+    """The wheelset's options of both fidelities: its place, creep law, spin inertia, the
+    tunable friction and Polach parameters, and the flange."""
+    return {"position": (x_ws, 0.0, r0), "creep_law": creep_law, "spin_inertia": data["mass"]["wheelset_Iyy"],
+            "friction": {k: data["contact"][k] for k in ("mu0", "A", "B", "kA", "kS")},
+            "flange_stiffness": data["flange"]["stiffness"]}
 
 
 def lateral_running_gear(loco: System, bogie: System, frame: RigidBody, motion: Motion, number: int, x_ws: float,
@@ -179,8 +182,7 @@ def lateral_running_gear(loco: System, bogie: System, frame: RigidBody, motion: 
     mass, prim = data["mass"], data["primary"]
     r0 = table.r0
     ws = bogie.add(Wheelset(f"ws{number}", table, mass["wheelset"], (mass["wheelset_Ixx"], 0.0, mass["wheelset_Izz"]),
-                            position=(x_ws, 0.0, r0), creep_law=creep_law, spin_inertia=mass["wheelset_Iyy"],
-                            friction=wheelset_friction(data), flange_stiffness=data["flange"]["stiffness"]))
+                            **wheelset_options(data, x_ws, r0, creep_law)))
     loco.connect(motion.speed, ws.V)
     axlebox_load = (mass["carbody"] / 2 + mass["frame"]) / 4 * GRAVITY  # an expression of the tunable masses
     for side, y in (("left", geo["axlebox_semi_spacing"]), ("right", -geo["axlebox_semi_spacing"])):
