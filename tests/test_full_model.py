@@ -137,13 +137,13 @@ def test_fastest_mode_within_the_step():
     """RK4 is stable for |s h| < 2.8: the fastest eigenvalue times the model's longest
     sub-step at that speed stays at or below 2 (50 km/h, the lowest speed of ramp-downs, and
     220 km/h); the stepper refines 1 ms samples into three sub-steps at 50 km/h (or when the
-    run does not say its speed) and two at 220 km/h, and keeps finer ones."""
+    run does not say its speed) and two from about 76 km/h up, and keeps finer ones."""
     model = locomotive("full", contact="worn-0.40", jit=False)
     for V in (50 / 3.6, 80 / 3.6, 120 / 3.6, 220 / 3.6):
         values, _ = _modes(model, V)
         assert np.abs(values).max() * max_step(V) <= 2.0
     assert model.flat.options["max_step"] is max_step
-    assert [model.substeps(1e-3, 1, V) for V in (None, 50 / 3.6, 220 / 3.6)] == [3, 3, 2]
+    assert [model.substeps(1e-3, 1, V) for V in (None, 50 / 3.6, 70 / 3.6, 80 / 3.6, 220 / 3.6)] == [3, 3, 3, 2, 2]
     assert model.substeps(1e-3, 4, 220 / 3.6) == 4
     assert model.stepper(1e-3, 1, 10) is model.stepper(1e-3, 3, 10)
 
@@ -176,3 +176,18 @@ def test_track_run_loads_vary():
     Q = ds["front_bogie.ws1.Q_left"].values
     q0 = (M_BODY + 2 * M_FRAME + 4 * M_WS) * GRAVITY / 8
     assert np.all(np.isfinite(Q)) and abs(Q.mean() / q0 - 1) < 0.02 and Q.std() > 1e3
+
+
+@pytest.mark.slow
+def test_half_millisecond_substeps_are_accurate_at_220_kmh():
+    """The sub-step max_step gives at 220 km/h (0.5 ms) against a three times finer one:
+    the r.m.s. of H and of the body acceleration of a track run agree to 1e-3."""
+    from analysis.simulate import run_on_track, synthesized_track
+    model = locomotive("full", contact="s1002-60e1-1:40")
+    track = synthesized_track("erri-low", 300.0, 1)
+    coarse = run_on_track(model, track, 220 / 3.6, 300.0)
+    fine = run_on_track(model, track, 220 / 3.6, 300.0, substeps=6)
+    assert coarse.attrs["substeps"] == 2 and fine.attrs["substeps"] == 6
+    for name in ("H", "body_acc_cab"):
+        rms = [float(np.sqrt((ds[name].values ** 2).mean())) for ds in (coarse, fine)]
+        assert rms[0] == pytest.approx(rms[1], rel=1e-3), name

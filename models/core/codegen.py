@@ -12,8 +12,7 @@ n times in C, each result written straight into its column of the output, so a c
 any length costs one call and no copies.  ``-fno-semantic-interposition`` lets the
 compiler inline CasADi's small helpers (casadi_sq, casadi_fmax) that are global symbols;
 reassociation lets it vectorise and fuse the long sums of the rhs (results change at the
-level of rounding, 1e-11 after 2 s of a locomotive run; the same build gives the same
-numbers).
+level of rounding; the same build gives the same numbers).
 """
 from __future__ import annotations
 

@@ -37,8 +37,9 @@ stable for |s h| up to about 2.8; :func:`max_step` keeps |s h| <= 2 at the lowes
 of a run (model option ``max_step``), and the compiled step never takes sub-steps longer
 than that (:meth:`models.core.CompiledModel.stepper` refines the ``substeps`` it is asked
 for), so that every analysis runs unchanged with its sample period: 1 ms samples get
-three sub-steps below about 150 km/h and two above (at 220 km/h, 0.5 ms sub-steps change
-the r.m.s. of H and of the body acceleration by less than 1e-4 against 1/6 ms).  The assembly (car body, bogies, secondary stage) is the lateral model's
+three sub-steps below about 76 km/h and two above (at 220 km/h, 0.5 ms sub-steps change
+the r.m.s. of H and of the body acceleration by less than 1e-3 against 1/6 ms: a slow
+test in tests/test_full_model.py).  The assembly (car body, bogies, secondary stage) is the lateral model's
 (:func:`models.vehicles.locomotive.assemble`); :func:`running_gear` is what differs.
 """
 from __future__ import annotations
