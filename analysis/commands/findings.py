@@ -4,7 +4,8 @@ Linear critical speeds of worn-0.40 (centre slope and 3 mm equivalent conicity),
 ramp-down critical and vanishing speeds, the limit-cycle amplitude at constant speed from
 a small and a large excitation, the linear-vs-ramp-down cross-check, and the
 sensitivities to the bogie yaw stiffness reading, the friction coefficient and elastic
-damper mounts.  About a minute on one core.
+damper mounts, and the linear critical speeds of the full against the lateral model with
+what moves the full model's.  About a minute and a half on one core.
 """
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import json
 
 import numpy as np
 
-from models.components import KMH
+from models.components import KMH, SPEED_INPUT
 
 
 
@@ -55,6 +56,54 @@ def findings() -> dict:
         "contact.mu0 = 0.3": critical_speed_run(worn, worn.params({"contact.mu0": 0.3})).speed_kmh,
         **{f"mounts, {lvl:g} %": critical_speed_run(locomotive(yaw_damper="mr-mounts", force_level=lvl / 100)).speed_kmh
            for lvl in (100, 150, 300)}}
+    out["full_vs_lateral_kmh"] = full_vs_lateral()
+    return out
+
+
+#: what moves the full model's linear critical speed (README, the full model): rigid rails
+#: and the vertical suspension, to which the lateral model is insensitive
+FULL_VARIANTS = {"rigid rails": {"rail.k_y": 4e9, "rail.k_z": 1.5e10},
+                 "primary k_z x 100": {"primary.k_z": 2.42e8}, "primary k_z x 0.1": {"primary.k_z": 2.42e5},
+                 "secondary k_z x 100": {"secondary.k_z": 1.2e8},
+                 "rigid rails, primary k_z x 0.1, secondary k_z x 100": {"rail.k_y": 4e9, "rail.k_z": 1.5e10,
+                                                                      "primary.k_z": 2.42e5, "secondary.k_z": 1.2e8},
+                 # and what does not: traction link, drive, bearings, contact damping, pitch inertias
+                 "traction k_x x 100": {"traction.k_x": 5e8}, "drive k_torsion x 100": {"drive.k_torsion": 1e8},
+                 "bearing x 100": {"axlebox.k_bearing": 1e10}, "no contact damping": {"wheel_rail.c_contact": 0.0},
+                 "frame I_yy 1e6": {"mass.frame_Iyy": 1e6}, "body I_yy 1e8": {"mass.carbody_Iyy": 1e8}}
+
+
+def least_damped_frequency(model, speed: float) -> float:
+    """Frequency (Hz) of the least damped oscillatory mode at ``speed`` (m/s)."""
+    from analysis.stability import system_matrices
+
+    s = np.linalg.eigvals(system_matrices(model, u=model.inputs({SPEED_INPUT: speed}))[0])
+    oscillatory = np.abs(s.imag) > 0.1
+    return float(np.abs(s[np.argmax(np.where(oscillatory, s.real, -np.inf))].imag) / (2 * np.pi))
+
+
+def full_vs_lateral() -> dict:
+    """Linear critical speeds (km/h) on the 0.2 cone with viscous yaw dampers: both models
+    with Polach and Kalker, the frequency of the mode that goes unstable, and with Kalker
+    the full and the lateral model under the changes of FULL_VARIANTS (parameters only:
+    no rebuild)."""
+    from analysis.stability import linear_critical_speed
+    from models.vehicles.locomotive import locomotive
+
+    speeds = np.arange(50.0, 501.0, 10.0) * KMH
+    models = {(fidelity, law): locomotive(fidelity, contact="cone-0.2", yaw_damper="viscous", creep_law=law, jit=False)
+              for fidelity in ("lateral", "full") for law in ("polach", "kalker")}
+    out = {}
+    for (fidelity, law), model in models.items():
+        v = linear_critical_speed(model, speeds)
+        out[f"{fidelity}, {law}"] = v / KMH
+        out[f"{fidelity}, {law}: unstable mode, Hz"] = least_damped_frequency(model, v)
+    for fidelity in ("full", "lateral"):
+        model = models[(fidelity, "kalker")]
+        for name, values in FULL_VARIANTS.items():
+            known = {k: v for k, v in values.items() if k in model.p_names}
+            if known == values:  # the lateral model has no rails
+                out[f"{fidelity}, kalker, {name}"] = linear_critical_speed(model, speeds, p=model.params(known)) / KMH
     return out
 
 
