@@ -393,7 +393,7 @@ def run_on_track(model: CompiledModel, track, speed: float | SpeedProfile, lengt
     decimate = max(1, int(round(record_dt / Ts)))
     info = {"track": getattr(track, "source", ""), "length_m": length, "v0_kmh": profile.v0 / KMH,
             "deceleration": profile.a, "v_end_kmh": profile.v_end / KMH,
-            **{k: v for k, v in model.flat.options.items() if k not in ("layout", "max_step")}, **(attrs or {})}
+            **{k: v for k, v in model.flat.options.items() if k != "layout" and not callable(v)}, **(attrs or {})}
     recorded = model.y_names if outputs == "all" else list(dict.fromkeys(run_outputs(model) + list(outputs or [])))
     try:
         ds = simulate(model, t_end, Ts, substeps, x0=x0, inputs=track_inputs(model, track, profile), p=p,
