@@ -69,11 +69,6 @@ SIDES = (("left", 1.0), ("right", -1.0))
 REFERENCE_ITERATIONS = 3
 
 
-def smooth_positive(x, eps):
-    """(x + sqrt(x^2 + eps^2)) / 2: a smooth max(x, 0), exact to O(eps^2 / x)."""
-    return 0.5 * (x + ca.sqrt(x * x + eps * eps))
-
-
 class ElasticWheelset(Wheelset):
     """A six-DoF wheelset with Hertzian contact on rail bodies; same inputs and outputs as
     :class:`Wheelset` plus ``penetration_<side>``; the rail supports take the track under it
@@ -160,7 +155,7 @@ class ElasticWheelset(Wheelset):
     def normal_force(self, side: str, penetration, rate) -> tuple[ca.SX, ca.SX]:
         """(N, sqrt(q)): the normal force and the scale of the contact patch's semi-axes."""
         eps = self.penetration_eps
-        q = smooth_positive(penetration, eps) / self.geometry[f"approach_{side}"]
+        q = smooth.smooth_positive(penetration, eps) / self.geometry[f"approach_{side}"]
         scale = ca.sqrt(q)
         elastic = self.table.reference_load * q * scale
         return elastic + self.c_n * rate * smooth.smooth_step(penetration, eps), scale

@@ -33,6 +33,11 @@ def saturate(x, lo, hi):
     return ca.fmin(ca.fmax(x, lo), hi)
 
 
+def smooth_positive(x, eps):
+    """(x + sqrt(x^2 + eps^2)) / 2: a smooth max(x, 0), exact to O(eps^2 / x)."""
+    return 0.5 * (x + ca.sqrt(x * x + eps * eps))
+
+
 def smooth_abs(x, eps):
     """sqrt(x^2 + eps^2) - eps: differentiable |x|, exact to O(eps)."""
     return ca.sqrt(x * x + eps * eps) - eps
