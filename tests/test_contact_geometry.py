@@ -116,3 +116,15 @@ def test_derived_columns_are_consistent_with_the_geometry(table_140):
     i = np.searchsorted(table_140.y, 0.0)
     expected = kalker_coefficients(table_140.a_left[i], table_140.b_left[i], table_140.setup.poisson)
     assert float(f(y=table_140.y[i])["C11_left"]) == pytest.approx(expected[0], rel=0.05)
+
+
+def test_contact_angles_by_the_angle_sum(table_140):
+    """Wheelset.contact_angles gives sin and cos of delta_L + roll and delta_R - roll from
+    the table's sin and cos delta."""
+    from models.components.wheelset import Wheelset
+
+    g = {k: float(v) for k, v in table_140.to_casadi()(y=0.0042).items()}
+    roll = 0.013
+    angles = Wheelset.contact_angles(g, roll)
+    for side, alpha in (("left", g["delta_left"] + roll), ("right", g["delta_right"] - roll)):
+        assert [float(v) for v in angles[side]] == pytest.approx([np.sin(alpha), np.cos(alpha)], abs=2e-6)
