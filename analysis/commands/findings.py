@@ -5,7 +5,7 @@ ramp-down critical and vanishing speeds, the limit-cycle amplitude at constant s
 a small and a large excitation, the linear-vs-ramp-down cross-check, and the
 sensitivities to the bogie yaw stiffness reading, the friction coefficient and elastic
 damper mounts, and the linear critical speeds of the full against the lateral model with
-what moves the full model's.  About a minute and a half on one core.
+what moves the full model's.  About half a minute on one core.
 """
 from __future__ import annotations
 
