@@ -11,10 +11,10 @@ def test_nadal_limit_for_the_s1002_flange():
     assert nadal_limit() == pytest.approx(1.1184, abs=1e-4)
 
 
-@pytest.mark.parametrize("wavelength, how", [(4.0, "off the track centre line"), (12.0, "climbs the flange")])
+@pytest.mark.parametrize("wavelength, how", [(4.0, "off the track centre line"), (8.0, "climbs the flange")])
 def test_a_violent_kink_derails_the_locomotive_and_keeps_the_partial_run(wavelength, how):
     """A 60 mm alignment kink at 200 km/h: over 4 m the wheelsets are thrown off the rail
-    (more than 20 mm past flange contact), over 12 m a wheel climbs its flange (Y/Q above
+    (more than 20 mm past flange contact), over 8 m a wheel climbs its flange (Y/Q above
     Nadal's limit over 2 m)."""
     model = locomotive(contact="worn-0.40", jit=False)
     kink = lateral_pulse(0.060, at=30.0, wavelength=wavelength, length=400.0)

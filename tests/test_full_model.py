@@ -64,6 +64,8 @@ def test_static_equilibrium_and_wheel_loads(full):
                 Q = out[f"{ws}.Q_{side}"]
                 assert Q == pytest.approx(q0, rel=1e-5)
                 assert Q == pytest.approx(lateral[f"{ws}.Q_{side}"], rel=1e-4)
+                # the normal load shares Q with the static spin creep force, in both models
+                assert out[f"{ws}.N_{side}"] == pytest.approx(lateral[f"{ws}.N_{side}"], rel=1e-5)
                 total += Q
         assert total == pytest.approx((M_BODY + 2 * M_FRAME + 4 * M_WS) * GRAVITY, rel=1e-5)
 
@@ -148,21 +150,48 @@ def test_fastest_mode_within_the_step():
     assert model.stepper(1e-3, 1, 10) is model.stepper(1e-3, 3, 10)
 
 
-def test_linear_critical_speed_close_to_lateral():
+def test_yawed_wheelset_loads_as_the_elastic_contact_in_quasi_static_balance():
+    """A yawed wheelset (psi = 0.1 mrad, 250 km/h, Kalker): the roll moment of its lateral
+    creep forces moves load from one wheel to the other, and the spin creep forces follow
+    the loads.  The lateral model's quasi-static loads (creep forces proportional to the
+    load) against the full model with its wheelset's height and roll in static balance on
+    the Hertz springs (Newton on their accelerations): normal loads and lateral
+    wheel forces agree within 3 %, and the load moved is large (> 15 kN per mrad)."""
+    u_V, psi, ws = {"motion.V": 250 / 3.6}, 1e-4, "front_bogie.ws1"
+    models = {fidelity: locomotive(fidelity, contact="cone-0.2", yaw_damper="viscous", creep_law="kalker", jit=False)
+              for fidelity in ("lateral", "full")}
+    full = models["full"]
+    x = full.states({f"{ws}.yaw": psi})
+    u = full.inputs(u_V)
+    free = [full.index("x", f"{ws}.{dof}") for dof in ("z", "roll")]
+    rows = [full.index("x", f"{ws}.{dof}_dot") for dof in ("z", "roll")]
+    for _ in range(3):  # Newton on the height and roll accelerations
+        A = full.linearize(x, u=u)[0]
+        x[free] -= np.linalg.solve(A[np.ix_(rows, free)], full.rhs(x, u=u)[rows])
+    assert np.abs(full.rhs(x, u=u)[rows]).max() < 1e-6 * np.abs(full.rhs(full.states({f"{ws}.yaw": psi}), u=u)[rows]).max()
+    change = {}
+    for fidelity, model in models.items():
+        xf = x if fidelity == "full" else model.states({f"{ws}.yaw": psi})
+        yawed, centred = model.outputs(xf, u=model.inputs(u_V)), model.outputs(u=model.inputs(u_V))
+        change[fidelity] = {k: yawed[f"{ws}.{k}"] - centred[f"{ws}.{k}"] for k in ("N_left", "N_right", "Y_left", "Y_right")}
+    for key, value in change["full"].items():
+        assert change["lateral"][key] == pytest.approx(value, rel=0.03), key
+    assert abs(change["full"]["N_left"]) / psi > 15e3 / 1e-3
+
+
+@pytest.mark.parametrize("creep_law", ["polach", "kalker"])
+def test_linear_critical_speed_close_to_lateral(creep_law):
     """Linear critical speed on the cone of conicity 0.2 (viscous yaw dampers), full against
-    lateral: 206 against 245 km/h (Polach), 240 against 285 km/h (Kalker), the same mode.
-    Measured with Kalker: rigid rails raise the full model by 13 km/h; its vertical
-    suspension moves it (primary vertical x 100: 224, x 0.1: 244; secondary vertical x 100:
-    247 km/h) while the lateral model stays at 283-287; traction link, drive coupling,
-    bearings, contact damping and pitch inertias change it by less than 1.5 %.  The gap is
-    the coupling of lateral with vertical and roll motion through the suspension, which the
-    lateral model leaves out (README).  Documented difference, checked here within 20 %."""
+    lateral: 206 against 208 km/h (Polach), 240 against 257 km/h (Kalker), the same mode.
+    What is left is the rails' lateral elasticity, which the lateral model does not have:
+    on rigid rails the full model gives 253 km/h with Kalker (README).  Within 10 %, the
+    full model lower."""
     speeds = np.arange(50, 501, 10) / 3.6
-    full = locomotive("full", contact="cone-0.2", yaw_damper="viscous", jit=False)
-    lateral = locomotive("lateral", contact="cone-0.2", yaw_damper="viscous", jit=False)
+    full, lateral = (locomotive(fidelity, contact="cone-0.2", yaw_damper="viscous", creep_law=creep_law, jit=False)
+                     for fidelity in ("full", "lateral"))
     v_full, v_lat = linear_critical_speed(full, speeds), linear_critical_speed(lateral, speeds)
     assert 150 / 3.6 < v_full < v_lat
-    assert v_full == pytest.approx(v_lat, rel=0.20)
+    assert v_full == pytest.approx(v_lat, rel=0.10)
 
 
 @pytest.mark.slow

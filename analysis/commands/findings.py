@@ -60,17 +60,12 @@ def findings() -> dict:
     return out
 
 
-#: what moves the full model's linear critical speed (README, the full model): rigid rails
-#: and the vertical suspension, to which the lateral model is insensitive
+#: what is left between the models (the rails' lateral elasticity), and the vertical
+#: suspension, to which both respond alike through the wheelsets' load transfer (README)
 FULL_VARIANTS = {"rigid rails": {"rail.k_y": 4e9, "rail.k_z": 1.5e10},
                  "primary k_z x 100": {"primary.k_z": 2.42e8}, "primary k_z x 0.1": {"primary.k_z": 2.42e5},
                  "secondary k_z x 100": {"secondary.k_z": 1.2e8},
-                 "rigid rails, primary k_z x 0.1, secondary k_z x 100": {"rail.k_y": 4e9, "rail.k_z": 1.5e10,
-                                                                      "primary.k_z": 2.42e5, "secondary.k_z": 1.2e8},
-                 # and what does not: traction link, drive, bearings, contact damping, pitch inertias
-                 "traction k_x x 100": {"traction.k_x": 5e8}, "drive k_torsion x 100": {"drive.k_torsion": 1e8},
-                 "bearing x 100": {"axlebox.k_bearing": 1e10}, "no contact damping": {"wheel_rail.c_contact": 0.0},
-                 "frame I_yy 1e6": {"mass.frame_Iyy": 1e6}, "body I_yy 1e8": {"mass.carbody_Iyy": 1e8}}
+                 "bearing x 100": {"axlebox.k_bearing": 1e10}, "no contact damping": {"wheel_rail.c_contact": 0.0}}
 
 
 def least_damped_frequency(model, speed: float) -> float:

@@ -13,13 +13,21 @@ touch, while the tread keeps carrying it in reality (two-point contact).
 
 Normal loads N_L, N_R (quasi-static; the prescribed roll and height carry no inertia)
 balance the vertical force F_z and the roll moment M_x of everything else acting on the
-wheelset (suspension, weight), with contact angles alpha_L = delta_L + phi_c,
-alpha_R = delta_R - phi_c and contact points at (0, +-l0, -r):
+wheelset (suspension, weight) and of the creep forces T_L, T_R, with contact angles
+alpha_L = delta_L + phi_c, alpha_R = delta_R - phi_c, normals n and contact points p at
+(0, +-l0, -r):
 
-    N_L cos a_L + N_R cos a_R = -F_z
-    N_L (l0 cos a_L - r_L sin a_L) + N_R (-l0 cos a_R + r_R sin a_R) = -M_x
+    sum_s N_s (n_s + T_s / N_s)_z = -F_z,    sum_s N_s [p_s x (n_s + T_s / N_s)]_x = -M_x
 
-(solved twice: without, then with the creep forces, see :meth:`external_loads`).  Creepages (Kalker's
+The creep forces depend on the loads; they are evaluated once, at the loads N1 of the
+balance without them, and taken proportional to the load, T_s(N) = T_s(N1) N / N1:
+exact for saturated creep (T = mu N) and for Kalker's spin force at the centred position
+(~ (ab)^(3/2) ~ N), so the balance above is linear in N and solved exactly
+(:meth:`Wheelset.external_loads`).  Without the creep forces' share the roll moment of
+the lateral creep forces would move the load between the wheels without changing the
+spin forces that the loads carry: the lateral force of a yawed wheelset would be 23 % too
+large and the linear critical speed on a 0.2 cone 11 % (Kalker) to 18 % (Polach) too high
+against the elastic contact of the full model (tests/test_full_model.py).  Creepages (Kalker's
 definitions, wheel relative to rail, spin Omega = V / r0; Iwnicki, Handbook of Railway
 Vehicle Dynamics, ch. 7):
 
@@ -58,7 +66,7 @@ class Wheelset(RigidBody):
 
     EQUATIONS = RigidBody.EQUATIONS + (
         "phi = phi_tab(y - y_t) + phi_c,  z = z_tab(y - y_t)",
-        "[N_L, N_R] from vertical and roll balance with the suspension (quasi-static)",
+        "[N_L, N_R] from vertical and roll balance with the suspension and T_s(N) = T_s(N1) N / N1 (quasi-static)",
         "xi_x = 1 - r/r0 -+ l0 psi'/V,  xi_y = (y' + r phi' - V psi)/(V cos delta),  spin = psi'/V -+ sin(delta)/r0",
         "F_creep = creep_law(xi_x, xi_y, spin, N, a, b, V)   (Kalker linear or Polach)",
         "I_zz psi'' = M_z(creep) - I_yy (V/r0) phi' + M_z(suspension)",
@@ -142,12 +150,16 @@ class Wheelset(RigidBody):
         force = ca.vertcat(0.0, self._flange, 0.0)
         return force, ca.cross(point, force)
 
-    def normal_loads(self, force: ca.SX, moment: ca.SX, frames: dict) -> tuple[ca.SX, ca.SX]:
+    def normal_loads(self, force: ca.SX, moment: ca.SX, frames: dict, creep: dict | None = None) -> tuple[ca.SX, ca.SX]:
         """N_L, N_R from the vertical and roll balance of the wheelset against ``force`` and
-        ``moment`` (everything else acting on it)."""
-        (_, n_l, p_l), (_, n_r, p_r) = frames["left"], frames["right"]
-        m_l, m_r = ca.cross(p_l, n_l), ca.cross(p_r, n_r)
-        m11, m12, m21, m22 = n_l[2], n_r[2], m_l[0], m_r[0]
+        ``moment`` (everything else acting on it); with ``creep`` (per side, the creep force
+        per unit load T_s / N_s) the loads carry their creep forces too."""
+        directions = {}
+        for side in ("left", "right"):
+            _, normal, point = frames[side]
+            direction = normal if creep is None else normal + creep[side]
+            directions[side] = (direction[2], ca.cross(point, direction)[0])
+        (m11, m21), (m12, m22) = directions["left"], directions["right"]
         fz, mx = -force[2], -moment[0]
         det = m11 * m22 - m12 * m21
         return (fz * m22 - m12 * mx) / det, (m11 * mx - m21 * fz) / det
@@ -167,34 +179,37 @@ class Wheelset(RigidBody):
         return polach_forces(xi_x, xi_y, spin, N, a, b, V, self.friction, coefficients=C, k_s=g[f"Ks_{side}"])
 
     def external_loads(self, force: ca.SX, moment: ca.SX) -> tuple[ca.SX, ca.SX]:
-        """Wheel-rail forces.  Two passes: normal loads without creep forces set the creep
-        forces; the normal loads are then solved again with the creep forces in the balance,
-        so that the vertical and roll balance of the wheelset is exact."""
+        """Wheel-rail forces: the creep forces at the loads N1 of the balance without them,
+        then the loads that carry them too, T_s = T_s(N1) N_s / N1 (module docstring), so
+        that the vertical and roll balance of the wheelset is exact."""
         g, l0, r0 = self.geometry, self.table.l0, self.table.r0
         V = ca.fmax(self.V.value, MIN_SPEED)
         cant = self.track_cant
         flange_force, flange_moment = self.flange_loads()
         force, moment = force + flange_force, moment + flange_moment
         frames = {side: self.contact_frames(side, *angles) for side, angles in self.contact_angles(g, cant).items()}
-        loads = dict(zip(("left", "right"), self.normal_loads(force, moment, frames)))
+        first = dict(zip(("left", "right"), self.normal_loads(force, moment, frames)))
         psi, psi_dot, y_dot, phi_dot = self.q["yaw"], self.qd["yaw"], self.qd["y"], self.qd["roll"]
-        creep_force, creep_moment, self._creepages = ca.SX.zeros(3), ca.SX.zeros(3), {}
+        per_load, creepages = {}, {}
         for side, sign in (("left", 1.0), ("right", -1.0)):
             r = g[f"r_{side}"]
             xi_x = 1 - r / r0 - sign * l0 * psi_dot / V
             xi_y = (y_dot + r * phi_dot - V * psi) / (V * g[f"cos_delta_{side}"])
             spin = psi_dot / V - sign * g[f"sin_delta_{side}"] / r0
-            F_long, F_lat = self.creep(side, xi_x, xi_y, spin, loads[side], V)
-            tangent, _, point = frames[side]
-            T = ca.vertcat(F_long, 0.0, 0.0) + F_lat * tangent
-            self._creepages[side] = (T, xi_x, xi_y)
-            creep_force += T
-            creep_moment += ca.cross(point, T)
-        N_l, N_r = self.normal_loads(force + creep_force, moment + creep_moment, frames)
-        self._normal = {"left": N_l, "right": N_r}
-        F = creep_force + N_l * frames["left"][1] + N_r * frames["right"][1] + flange_force
-        M = creep_moment + N_l * ca.cross(frames["left"][2], frames["left"][1]) \
-            + N_r * ca.cross(frames["right"][2], frames["right"][1]) + flange_moment
+            load = ca.fmax(first[side], 1.0)  # a lifting wheel (N1 <= 0) carries no creep force
+            F_long, F_lat = self.creep(side, xi_x, xi_y, spin, load, V)
+            per_load[side] = (ca.vertcat(F_long, 0.0, 0.0) + F_lat * frames[side][0]) / load
+            creepages[side] = (xi_x, xi_y)
+        loads = dict(zip(("left", "right"), self.normal_loads(force, moment, frames, per_load)))
+        F, M, self._creepages = flange_force, flange_moment, {}
+        for side in ("left", "right"):
+            _, normal, point = frames[side]
+            T = loads[side] * per_load[side]
+            self._creepages[side] = (T, *creepages[side])
+            wheel = T + loads[side] * normal
+            F += wheel
+            M += ca.cross(point, wheel)
+        self._normal = loads
         self._frames = frames
         gyro = -self.I_yy * (V / r0) * phi_dot
         # the contact carries the vertical force and roll moment by constraint: only y and yaw act
