@@ -220,3 +220,31 @@ def test_half_millisecond_substeps_are_accurate_at_220_kmh():
     for name in ("H", "body_acc_cab"):
         rms = [float(np.sqrt((ds[name].values ** 2).mean())) for ds in (coarse, fine)]
         assert rms[0] == pytest.approx(rms[1], rel=1e-3), name
+
+
+def _unstable_band(model, p, speeds):
+    """(lowest, highest) speed of the grid at which an oscillatory mode is unstable."""
+    A = system_matrices(model, u=np.vstack([model.inputs({"motion.V": v}) for v in speeds]).T, p=p)
+    growth = []
+    for A_V in A:
+        s = np.linalg.eigvals(A_V)
+        growth.append(np.where(np.abs(s.imag) > 1e-7 * np.abs(s), s.real, -np.inf).max())
+    unstable = speeds[np.array(growth) > 0]
+    return unstable.min(), unstable.max()
+
+
+def test_unstable_band_at_high_conicity_matches_once_the_series_compliances_are_stiff():
+    """worn-0.40 at the centre (conicity 1.6, MR Full-on linearised): the bogies hunt between
+    about 90 and 260 km/h.  The full model's two compliances that the lateral model does not
+    have, the rails' lateral support (40 MN/m) and the axle bearing (100 MN/m) in series with
+    the primary lateral springs, lower the upper edge to 180 km/h (the edge is flat: 4 %
+    less primary lateral stiffness in the lateral model moves it as far); made stiff, both
+    edges agree within 5 %."""
+    speeds = np.arange(60.0, 320.0, 2.0) / 3.6
+    full, lateral = (locomotive(fidelity, contact="worn-0.40", jit=False) for fidelity in ("full", "lateral"))
+    stiff = full.params({"rail.k_y": 4e9, "axlebox.k_bearing": 1e10})
+    low_l, high_l = _unstable_band(lateral, lateral.params(), speeds)
+    low_f, high_f = _unstable_band(full, stiff, speeds)
+    assert 80 / 3.6 < low_l < 100 / 3.6 and 240 / 3.6 < high_l < 280 / 3.6
+    assert low_f == pytest.approx(low_l, rel=0.05) and high_f == pytest.approx(high_l, rel=0.05), (low_f, high_f, low_l, high_l)
+    assert _unstable_band(full, full.params(), speeds)[1] < 0.8 * high_l
