@@ -80,7 +80,7 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
              check: Callable[[np.ndarray, np.ndarray, np.ndarray], str | tuple[str, int] | None] | None = None,
              checkpoint: str | os.PathLike | None = None, progress: bool = False,
              attrs: Mapping | None = None, outputs: list[str] | None = None,
-             min_speed: float | None = None) -> xr.Dataset:
+             min_speed: float | Callable[[np.ndarray], np.ndarray] | None = None) -> xr.Dataset:
     """Fixed-step simulation with the compiled sampled RK4 step.
 
     Samples k = 0..N-1 at t_k = k Ts (N = round(t_end / Ts)); recorded: the states at
@@ -90,14 +90,19 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
     the run only up to that sample.  ``chunk`` is rounded to a multiple of ``decimate``.
     ``outputs``: the names of the outputs to record (default all).  ``min_speed`` (m/s):
     the run's lowest speed, for models whose stable step depends on it
-    (:meth:`CompiledModel.substeps`; None: the model's worst case).
+    (:meth:`CompiledModel.substeps`; None: the model's worst case), or the speed as a
+    function of time: each chunk then takes the sub-steps of its own lowest speed (a
+    ramp-down refines its step only at the end).  The attribute ``substeps`` records the
+    most sub-steps a sample took.
     """
     if not (t_end > 0 and math.isfinite(t_end)):
         raise ValueError(f"t_end must be a positive finite time, got {t_end}")
     n_samples = int(round(t_end / Ts))
     chunk = max(decimate, (min(chunk, n_samples) // decimate) * decimate)
-    stepper = model.stepper(Ts, substeps, chunk, min_speed=min_speed)
-    substeps = model.substeps(Ts, substeps, min_speed)  # the sub-steps it takes, for the record
+    def lowest(times: np.ndarray) -> float | None:
+        """The lowest speed over ``times`` (None: not known)."""
+        v = min_speed(times) if callable(min_speed) else min_speed
+        return None if v is None else float(np.min(v))
     p = model.params() if p is None else np.asarray(p, dtype=float)
     if p.shape != (model.np,) or not np.all(np.isfinite(p)):
         raise ValueError(f"parameter vector must be {model.np} finite values")
@@ -118,12 +123,14 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
         rec_xz[:, :filled], rec_y[:, :filled] = saved["XZ"], saved["Y"]
     bar = _progress(progress, n_samples, start)
     picks = np.arange(0, chunk, decimate)  # recorded samples of a chunk
-    message = None
+    message, taken = None, 0
     k = start
     while k < n_samples:
         times = (k + np.arange(chunk)) * Ts
         U = input_matrix(model, np.minimum(times, (n_samples - 1) * Ts), inputs)  # the last chunk is padded
-        XZ = np.asarray(stepper(xz, U, p))
+        v = lowest(np.minimum(times, (n_samples - 1) * Ts))
+        taken = max(taken, model.substeps(Ts, substeps, v))
+        XZ = np.asarray(model.stepper(Ts, substeps, chunk, min_speed=v)(xz, U, p))
         take = min(chunk, n_samples - k)
         # a non-finite state stays non-finite: the last sample tells, the full scan locates it
         if not np.isfinite(XZ[:, take - 1]).all():
@@ -159,7 +166,8 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
     bar.close()
     t = np.arange(filled) * decimate * Ts
     XZ, Y = rec_xz[:, :filled], rec_y[:, :filled]
-    info = {"model": model.name, "Ts": Ts, "substeps": substeps, "integrator": "rk4", **(attrs or {})}
+    info = {"model": model.name, "Ts": Ts, "substeps": taken or model.substeps(Ts, substeps, lowest(np.zeros(1))),
+            "integrator": "rk4", **(attrs or {})}
     ds = to_dataset(model, t, XZ[:model.nx], XZ[model.nx:], Y, info, out_names)
     if message:
         raise SimulationError(f"{model.name}: {message}", ds)
@@ -399,7 +407,7 @@ def run_on_track(model: CompiledModel, track, speed: float | SpeedProfile, lengt
         ds = simulate(model, t_end, Ts, substeps, x0=x0, inputs=track_inputs(model, track, profile), p=p,
                       decimate=decimate, chunk=4000, check=derailment_check(model, profile, recorded),
                       checkpoint=checkpoint, progress=progress, attrs=info, outputs=recorded,
-                      min_speed=min(profile.v0, profile.v_end))
+                      min_speed=profile.speed)
     except SimulationError as err:
         if err.dataset is not None:
             err.dataset = vehicle_quantities(model, err.dataset, profile)

@@ -248,3 +248,17 @@ def test_unstable_band_at_high_conicity_matches_once_the_series_compliances_are_
     assert 80 / 3.6 < low_l < 100 / 3.6 and 240 / 3.6 < high_l < 280 / 3.6
     assert low_f == pytest.approx(low_l, rel=0.05) and high_f == pytest.approx(high_l, rel=0.05), (low_f, high_f, low_l, high_l)
     assert _unstable_band(full, full.params(), speeds)[1] < 0.8 * high_l
+
+
+@pytest.mark.slow
+def test_ramp_down_critical_speed_close_to_lateral_with_stiff_series_compliances():
+    """The paper's ramp-down on worn-0.40, MR Full-on 100 %: the hunting at large amplitude
+    (cycles up to the flange) of the two models agrees once the full model's rails and
+    bearings are stiff (measured 195 against 201 km/h): the wheelsets of both roll freely on
+    their mean radius (the lateral model by its free spin, the full one by its vehicle
+    running ahead of the reference, see models/vehicles/full.py).  Within 10 %."""
+    from analysis.critical_speed import critical_speed_run
+    full, lateral = (locomotive(fidelity, contact="worn-0.40") for fidelity in ("full", "lateral"))
+    v_full = critical_speed_run(full, full.params({"rail.k_y": 1e9, "axlebox.k_bearing": 1e9})).speed_kmh
+    v_lat = critical_speed_run(lateral).speed_kmh
+    assert v_full == pytest.approx(v_lat, rel=0.10)

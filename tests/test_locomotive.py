@@ -32,9 +32,9 @@ FRAMES = ("front_bogie.frame", "rear_bogie.frame")
 EXPECTED_STATES = (
     [f"carbody.{d}{r}" for d in ("y", "roll", "yaw") for r in ("", "_dot")]
     + [f"{b}.{d}{r}" for b in FRAMES[:1] for d in ("y", "roll", "yaw") for r in ("", "_dot")]
-    + [f"{w}.{d}{r}" for w in WHEELSETS[:2] for d in ("y", "yaw") for r in ("", "_dot")]
+    + [f"{w}.{d}{r}" for w in WHEELSETS[:2] for d in ("y", "pitch", "yaw") for r in ("", "_dot")]
     + [f"{b}.{d}{r}" for b in FRAMES[1:] for d in ("y", "roll", "yaw") for r in ("", "_dot")]
-    + [f"{w}.{d}{r}" for w in WHEELSETS[2:] for d in ("y", "yaw") for r in ("", "_dot")]
+    + [f"{w}.{d}{r}" for w in WHEELSETS[2:] for d in ("y", "pitch", "yaw") for r in ("", "_dot")]
 )
 
 
@@ -120,8 +120,9 @@ def mirrored(name: str) -> str:
 @pytest.mark.parametrize("fixture", ["worn", "worn_tracking"])
 def test_mirror_symmetry_of_a_lateral_disturbance(fixture, request):
     """ws1.y = +2 mm and -2 mm, 0.5 s at 220 km/h on ideal track (worn-0.40: a symmetric
-    wheel/rail pair).  Mirroring y -> -y flips every lateral state (y, roll, yaw and rates):
-    the two runs must be exact opposites (to 1e-9 of each state's peak; measured ~1e-11),
+    wheel/rail pair).  Mirroring y -> -y flips every lateral state (y, roll, yaw and rates)
+    and keeps the wheelsets' spin (both images roll alike): the two runs must be exact
+    opposites, and equal in the spin (to 1e-9 of each state's peak; measured ~1e-11),
     with left and right swapped in the outputs: Q_left(+) = Q_right(-), the axle box forces
     F_y(left, +) = -F_y(right, -), and the damper on the left in one run does what the
     damper on the right does in the other (same force, same command: the controller of
@@ -132,7 +133,10 @@ def test_mirror_symmetry_of_a_lateral_disturbance(fixture, request):
     minus = run(model, 0.5, model.states({"front_bogie.ws1.y": -2e-3}))
     for name in model.x_names:
         a, b = plus[name].values, minus[name].values
-        assert np.max(np.abs(a + b)) <= 1e-9 * np.max(np.abs(a)) + 1e-18, name
+        spin = ".pitch" in name  # second order in y: small, its round-off floor 1e-12 (rad, rad/s)
+        mirror = b if spin else -b
+        assert np.max(np.abs(a - mirror)) <= 1e-9 * np.max(np.abs(a)) + (1e-12 if spin else 1e-18), name
+    assert np.max(np.abs(plus["front_bogie.ws1.pitch_dot"].values)) > 1e-4  # the spin takes part
     assert np.max(np.abs(plus["front_bogie.frame.yaw"].values)) > 1e-4
     assert np.max(np.abs(plus["carbody.y"].values)) > 1e-6
     for w in WHEELSETS:
@@ -152,17 +156,17 @@ def test_mirror_symmetry_of_a_lateral_disturbance(fixture, request):
 # --- structure --------------------------------------------------------------------------------
 
 def test_degrees_of_freedom_and_states_of_fidelity_lateral(cone):
-    """Body y/roll/yaw (3), two frames y/roll/yaw (6), four wheelsets y/yaw (8): 17 DoF,
-    34 states (position and rate of each), in this order; one sampled command per yaw
+    """Body y/roll/yaw (3), two frames y/roll/yaw (6), four wheelsets y/spin/yaw (12): 21
+    DoF, 42 states (position and rate of each), in this order; one sampled command per yaw
     damper (4 dampers, 2 per bogie)."""
     from analysis.commands.describe import bodies
 
     found = bodies(cone.flat)
     assert {k: tuple(v["dofs"]) for k, v in found.items()} == {
         "carbody": ("y", "roll", "yaw"), **{f: ("y", "roll", "yaw") for f in FRAMES},
-        **{w: ("y", "yaw") for w in WHEELSETS}}
-    assert sum(len(v["dofs"]) for v in found.values()) == 17
-    assert cone.x_names == EXPECTED_STATES and cone.nx == 34
+        **{w: ("y", "pitch", "yaw") for w in WHEELSETS}}
+    assert sum(len(v["dofs"]) for v in found.values()) == 21
+    assert cone.x_names == EXPECTED_STATES and cone.nx == 42
     dampers = cone.flat.options["layout"]["yaw_dampers"]
     assert len(dampers) == 4
     assert [f"{d}.command" for d in dampers] == [z for z in cone.z_names if z.endswith(".command")]
@@ -212,7 +216,8 @@ def body_mode(A, names, state):
 
 def test_low_speed_eigenvalues_stable_and_body_sway_modes_match_hand_estimate(cone):
     """20 m/s (72 km/h), cone-0.2, dampers full-on: every eigenvalue has a negative real
-    part, and the car body sways on the secondary suspension at the frequencies of a
+    part but the four zeros of the wheelsets' spin angles (no force depends on the angle,
+    only on the spin rate), and the car body sways on the secondary suspension at the frequencies of a
     hand estimate.
 
     Hand estimate (values read from models/data/locomotive.toml; dampers left out, frames
@@ -246,7 +251,8 @@ def test_low_speed_eigenvalues_stable_and_body_sway_modes_match_hand_estimate(co
     assert 0.5 < lower < upper < 2.5
 
     A = cone.linearize(u=speed(cone, 20.0))[0]
-    assert np.max(np.linalg.eigvals(A).real) < 0
+    s = np.linalg.eigvals(A)
+    assert np.sum(np.abs(s) < 1e-9) == 4 and np.max(s[np.abs(s) >= 1e-9].real) < 0
     for state, estimate in (("carbody.y", lower), ("carbody.roll", upper)):
         s, share = body_mode(A, cone.x_names, state)
         fn, zeta = abs(s) / (2 * np.pi), -s.real / abs(s)
@@ -301,10 +307,10 @@ def test_unknown_and_invalid_parameters_are_named(cone):
 def test_cli_describe_locomotive_json(capsys):
     assert cli.main(["describe", "locomotive", "--contact", "cone-0.2", "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
-    assert info["model"] == "locomotive" and info["dof"] == 17
+    assert info["model"] == "locomotive" and info["dof"] == 21
     assert [s["name"] for s in info["states"]] == EXPECTED_STATES
     assert info["bodies"]["carbody"]["dofs"] == ["y", "roll", "yaw"]
-    assert info["bodies"]["front_bogie.ws1"]["dofs"] == ["y", "yaw"]
+    assert info["bodies"]["front_bogie.ws1"]["dofs"] == ["y", "pitch", "yaw"]
     params = {p["name"]: p for p in info["parameters"]}
     assert params["mass.carbody"]["value"] == 57_990.0 and params["mass.carbody"]["unit"] == "kg"
     assert params["mass.carbody"]["source"] == "paper Table 1"
@@ -316,7 +322,7 @@ def test_cli_describe_locomotive_json(capsys):
 def test_cli_describe_text_and_textbook_models(capsys):
     assert cli.main(["describe", "locomotive", "--contact", "cone-0.2"]) == 0
     text = capsys.readouterr().out
-    assert "17 mechanical degrees of freedom, 34 states" in text
+    assert "21 mechanical degrees of freedom, 42 states" in text
     assert "front_bogie.yaw_damper_left (MRYawDamper)" in text and "mass.carbody" in text
     assert cli.main(["describe", "bogie", "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
@@ -325,3 +331,65 @@ def test_cli_describe_text_and_textbook_models(capsys):
     assert json.loads(capsys.readouterr().out)["dof"] == 2
     assert cli.main(["describe", "locomotive", "--contact", "no-such-preset"]) == 2
     assert "no-such-preset" in capsys.readouterr().err
+
+
+def test_free_spin_rolls_at_the_mean_radius():
+    """A wheelset held 4 mm off centre on worn-0.40 (Kalker, 220 km/h): its wheels roll on
+    r_L + r_R > 2 r_c, so at the nominal spin V / r_c both wheels creep the same way (a
+    traction-like mean creepage).  The spin is free: where its acceleration vanishes, the
+    longitudinal creep forces F_s = -f_s xi_s (f_s = G a_s b_s C11_s) have no moment about
+    the axle, sum_s f_s r_s xi_s = 0 with xi_s = 1 - r_s / r_c - r_s theta' / V:
+
+        theta' = V sum_s f_s r_s (1 - r_s / r_c) / sum_s f_s r_s^2
+
+    (within 10 %: the patches are those of the loads before the creep forces' share, see
+    Wheelset), near free rolling on the mean radius V / r_m - V / r_c (within 15 %), and the
+    mean creepage falls tenfold (what is left: the two wheels' creep coefficients differ)."""
+    from models.contact.presets import contact_table
+
+    model = locomotive(contact="worn-0.40", creep_law="kalker", jit=False)
+    V, ws = 220 / 3.6, "front_bogie.ws1"
+    u = model.inputs({"motion.V": V})
+    x = model.states({f"{ws}.y": 4e-3})
+    spin = model.index("x", f"{ws}.pitch_dot")
+    mean_creep = lambda x: 0.5 * sum(model.outputs(x, u=u)[f"{ws}.xi_x_{s}"] for s in ("left", "right"))
+    held = mean_creep(x)
+    for _ in range(3):  # Newton on the spin acceleration (linear in theta' with Kalker)
+        A = model.linearize(x, u=u)[0]
+        x[spin] -= model.rhs(x, u=u)[spin] / A[spin, spin]
+    table = contact_table("worn-0.40")
+    contact = table.tread_only().to_casadi()
+    g = dict(zip(contact.name_out(), (float(v) for v in contact(4e-3))))
+    centred = dict(zip(contact.name_out(), (float(v) for v in contact(0.0))))
+    r_c = 0.5 * (centred["r_left"] + centred["r_right"])
+    out = model.outputs(x, u=u)
+    f, r = {}, {}
+    for s in ("left", "right"):
+        scale = (out[f"{ws}.N_{s}"] / table.reference_load) ** (2 / 3)
+        f[s], r[s] = g[f"a_{s}"] * g[f"b_{s}"] * scale * g[f"C11_{s}"], g[f"r_{s}"]
+    expected = V * sum(f[s] * r[s] * (1 - r[s] / r_c) for s in f) / sum(f[s] * r[s] ** 2 for s in f)
+    r_m = 0.5 * (r["left"] + r["right"])
+    assert abs(held) > 1e-4
+    assert x[spin] == pytest.approx(expected, rel=0.10)
+    assert x[spin] == pytest.approx(V / r_m - V / r_c, rel=0.15)
+    assert abs(mean_creep(x)) < 0.15 * abs(held)
+
+
+def test_a_ramp_refines_its_step_only_where_its_speed_needs_it():
+    """250 -> 80 km/h at 2 m/s^2 over a 5 mm pulse: each 4 s chunk takes the RK4 sub-steps of
+    its own lowest speed (models.vehicles.locomotive.max_step: one above 117 km/h, two at
+    80 km/h), and the run agrees with one at four sub-steps throughout (wheelset y within
+    1e-3 of its peak; measured 2e-4)."""
+    from analysis.simulate import SpeedProfile, run_on_track, simulate, track_inputs
+    from models.track import lateral_pulse
+
+    model = locomotive(contact="worn-0.40")
+    profile = SpeedProfile(250 / 3.6, deceleration=2.0, v_end=80 / 3.6)
+    track = lateral_pulse(5e-3, at=20.0, length=1500.0)
+    ds = run_on_track(model, track, profile, 1000.0)
+    steps = {key[2] for key in model.kernel.functions if key[0] == "step" and key[1] == 1e-3}
+    assert ds.attrs["substeps"] == 2 and {1, 2} <= steps
+    fine = simulate(model, float(ds.time[-1]) + 1e-3, 1e-3, 4, inputs=track_inputs(model, track, profile),
+                    decimate=2, outputs=[])
+    y, y_fine = ds["front_bogie.ws1.y"].values, fine["front_bogie.ws1.y"].values[:ds.sizes["time"]]
+    assert np.abs(y - y_fine).max() < 1e-3 * np.abs(y_fine).max()

@@ -57,7 +57,8 @@ def summary(model, name: str) -> dict:
     found = bodies(flat)
     return {
         "model": name,
-        "options": {k: v for k, v in flat.options.items() if k != "layout"},
+        "options": {k: f"{v.__module__}.{v.__qualname__}" if callable(v) else v
+                    for k, v in flat.options.items() if k != "layout"},
         "dof": sum(len(b["dofs"]) for b in found.values()),
         "bodies": found,
         "states": [{"name": v.name, "unit": v.unit, "doc": v.doc} for v in flat.x_vars],

@@ -45,7 +45,7 @@ Tangential forces: the creep law of :class:`Wheelset` (Kalker or Polach) with th
 creepages of the wheel relative to the rail material (the rail's elastic velocity, not
 the rate of the track geometry, enters):
 
-    xi_x = 1 - r/r0 + (x' - r theta' - s l0 psi') / V
+    xi_x = 1 - r/r_c + (x' - r theta' - s l0 psi') / V
     xi_y = (y' + r phi' - (y_r,s' - y_t') - V psi) / (V cos delta_s)
     spin = psi' / V - s sin(delta_s) / r0
 
@@ -61,7 +61,7 @@ from collections.abc import Sequence
 import casadi as ca
 
 from models.components.bodies import DOFS
-from models.components.wheelset import MIN_SPEED, SPIN_INERTIA, Wheelset
+from models.components.wheelset import MIN_SPEED, Wheelset
 from models.contact.geometry import ContactTable
 from models.core import smooth
 
@@ -79,7 +79,7 @@ class ElasticWheelset(Wheelset):
     EQUATIONS = Wheelset.EQUATIONS[:1] + (
         "y_rel = y - (y_rL + y_rR)/2;  p_s = delta0_s + cos(alpha_s) (z_tab + s l0 phi_tab + z_r,s - z - s l0 phi)",
         "N_s = N_ref q_s^1.5 + c_n p_s' step(p_s),  q_s = smax(p_s)/delta_ref,s(y_rel)   (Hertz);  a, b ~ sqrt(q_s)",
-        "xi_x = 1 - r/r0 + (x' - r theta' - s l0 psi')/V,  xi_y = (y' + r phi' - y_r,s'(elastic) - V psi)/(V cos delta)",
+        "xi_x = 1 - r/r_c + (x' - r theta' - s l0 psi')/V,  xi_y = (y' + r phi' - y_r,s'(elastic) - V psi)/(V cos delta)",
         "F_creep = creep_law(xi_x, xi_y, spin, N, a, b, V);  rails take -F",
         "M_gyro = I_yy Omega (psi', 0, -phi')",
     )
@@ -88,8 +88,6 @@ class ElasticWheelset(Wheelset):
                  contact_damping=0.0, penetration_eps: float = 1e-7, **options):
         """``wheel_load``: the static wheel load Q0 (N) of the static approach; ``options``:
         those of :class:`Wheelset` (position, creep law, friction, spin inertia, flange)."""
-        spin = options.get("spin_inertia", SPIN_INERTIA)
-        inertia = (inertia[0], spin, inertia[2])  # the spin perturbation is the pitch DoF
         self.wheel_load = wheel_load
         self.penetration_eps = float(penetration_eps)
         super().__init__(name, table, mass, inertia, **options)
@@ -177,7 +175,7 @@ class ElasticWheelset(Wheelset):
         for side, s in SIDES:
             r = g[f"r_{side}"]
             rail_elastic_rate = self.rails[side].v[1] - self.track_y_rate
-            xi_x = 1 - r / r0 + (x_dot - r * spin_dot - s * l0 * psi_dot) / V
+            xi_x = 1 - r / self.rolling_radius + (x_dot - r * spin_dot - s * l0 * psi_dot) / V
             xi_y = (y_dot + r * phi_dot - rail_elastic_rate - V * psi) / (V * g[f"cos_delta_{side}"])
             spin = psi_dot / V - s * g[f"sin_delta_{side}"] / r0
             N, scale = self.normal_force(side, *pen[side])

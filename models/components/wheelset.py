@@ -1,8 +1,17 @@
 """A wheelset running on rails: kinematic contact from a contact table, quasi-static
 normal loads and creep forces (Kalker linear or Polach).
 
-Free DoF: lateral displacement y and yaw psi (track axes; the rails are fixed in space
-at the track's alignment y_t(s) and cross-level angle phi_c(s) under the wheelset).
+Free DoF: lateral displacement y, yaw psi (track axes; the rails are fixed in space at
+the track's alignment y_t(s) and cross-level angle phi_c(s) under the wheelset) and the
+spin perturbation theta (pitch; the spin is Omega = V / r0 + theta').  The spin is free:
+nothing but the longitudinal creep forces acts on it (a coasting wheelset, or a drive
+whose motor torque is small against them), so the wheelset rolls at the mean rolling
+radius of its two wheels.  Held at V / r0 instead, a wheelset hunting with a mean radius
+r_m > r0 (large amplitude on a worn profile) would keep a traction-like creepage
+(r_m - r0) / r0 on both wheels, which takes adhesion from the lateral direction and
+holds the hunting down: on worn-0.40 the ramp-down critical speed would be 251 km/h
+instead of 201 (the full model, whose vehicle is free to run ahead of its reference:
+195 km/h with its rails and bearings stiff).
 Roll and height follow the contact geometry at the displacement relative to the track,
 y_r = y - y_t:  phi = phi_tab(y_r) + phi_c,  z = z_tab(y_r).
 
@@ -28,10 +37,11 @@ the lateral creep forces would move the load between the wheels without changing
 spin forces that the loads carry: the lateral force of a yawed wheelset would be 23 % too
 large and the linear critical speed on a 0.2 cone 11 % (Kalker) to 18 % (Polach) too high
 against the elastic contact of the full model (tests/test_full_model.py).  Creepages (Kalker's
-definitions, wheel relative to rail, spin Omega = V / r0; Iwnicki, Handbook of Railway
-Vehicle Dynamics, ch. 7):
+definitions, wheel relative to rail, spin Omega = V / r_c with r_c the radius the centred
+wheelset rolls on, the table's r at y = 0; Iwnicki, Handbook of Railway Vehicle
+Dynamics, ch. 7):
 
-    xi_x = 1 - r / r0 -+ l0 psi' / V                      (left -, right +)
+    xi_x = 1 - r / r_c - (r theta' +- l0 psi') / V        (left +, right -)
     xi_y = (y' + r phi' - V psi) / (V cos delta)
     spin = psi' / V -+ sin(delta) / r0                    (left -, right +)
 
@@ -39,7 +49,7 @@ The creep forces act in the contact plane (longitudinal, and lateral along the t
 t_L = (0, cos a_L, sin a_L), t_R = (0, cos a_R, -sin a_R)); the normal forces along
 n_L = (0, -sin a_L, cos a_L), n_R = (0, sin a_R, cos a_R).  Their lateral components
 give the gravitational stiffness.  Yaw: the moment of the longitudinal creep forces and
-the gyroscopic moment -I_yy Omega phi' of the spinning axle.
+the gyroscopic moment -I_yy Omega phi' of the spinning axle; spin: I_yy theta'' = -sum r F_x.
 """
 from __future__ import annotations
 
@@ -62,14 +72,14 @@ class Wheelset(RigidBody):
     """A wheelset with contact; inputs: the track under it; signal input: speed V."""
 
     #: free degrees of freedom (subclasses with elastic contact free all six)
-    DOFS: tuple[str, ...] = ("y", "yaw")
+    DOFS: tuple[str, ...] = ("y", "pitch", "yaw")
 
     EQUATIONS = RigidBody.EQUATIONS + (
         "phi = phi_tab(y - y_t) + phi_c,  z = z_tab(y - y_t)",
         "[N_L, N_R] from vertical and roll balance with the suspension and T_s(N) = T_s(N1) N / N1 (quasi-static)",
-        "xi_x = 1 - r/r0 -+ l0 psi'/V,  xi_y = (y' + r phi' - V psi)/(V cos delta),  spin = psi'/V -+ sin(delta)/r0",
+        "xi_x = 1 - r/r_c - (r theta' +- l0 psi')/V,  xi_y = (y' + r phi' - V psi)/(V cos delta),  spin = psi'/V -+ sin(delta)/r0",
         "F_creep = creep_law(xi_x, xi_y, spin, N, a, b, V)   (Kalker linear or Polach)",
-        "I_zz psi'' = M_z(creep) - I_yy (V/r0) phi' + M_z(suspension)",
+        "I_zz psi'' = M_z(creep) - I_yy (V/r0) phi' + M_z(suspension),  I_yy theta'' = -sum r F_x (free spin)",
     )
 
     def __init__(self, name: str, table: ContactTable, mass, inertia: Sequence, position=(0.0, 0.0, 0.0),
@@ -83,8 +93,12 @@ class Wheelset(RigidBody):
         self.flange_clearance = table.flange_clearance() if self.flange else None
         self.table = table.tread_only() if self.flange else table
         self.contact = self.table.to_casadi()
+        centred = dict(zip(self.contact.name_out(), (float(v) for v in self.contact(0.0))))
+        #: the radius the centred wheelset rolls on (the table's r at y = 0, within 0.3 mm of r0)
+        self.rolling_radius = 0.5 * (centred["r_left"] + centred["r_right"])
+        inertia = (inertia[0], spin_inertia, inertia[2])  # the spin perturbation is the pitch DoF
         super().__init__(name, mass, inertia, dofs=self.DOFS, position=position, sources=sources)
-        self.I_yy = self.parameter("Iyy", spin_inertia, "kg*m^2", (0.0, float("inf")), "spin inertia")
+        self.I_yy = self.I[1]
         self.k_flange = self.parameter("k_flange", flange_stiffness, "N/m", (0.0, float("inf")),
                                        "lateral stiffness of the flange contact and rail") if self.flange else None
         base = PolachParams.from_toml()
@@ -190,10 +204,11 @@ class Wheelset(RigidBody):
         frames = {side: self.contact_frames(side, *angles) for side, angles in self.contact_angles(g, cant).items()}
         first = dict(zip(("left", "right"), self.normal_loads(force, moment, frames)))
         psi, psi_dot, y_dot, phi_dot = self.q["yaw"], self.qd["yaw"], self.qd["y"], self.qd["roll"]
+        spin_dot = self.qd["pitch"]
         per_load, creepages = {}, {}
         for side, sign in (("left", 1.0), ("right", -1.0)):
             r = g[f"r_{side}"]
-            xi_x = 1 - r / r0 - sign * l0 * psi_dot / V
+            xi_x = 1 - r / self.rolling_radius - (r * spin_dot + sign * l0 * psi_dot) / V
             xi_y = (y_dot + r * phi_dot - V * psi) / (V * g[f"cos_delta_{side}"])
             spin = psi_dot / V - sign * g[f"sin_delta_{side}"] / r0
             load = ca.fmax(first[side], 1.0)  # a lifting wheel (N1 <= 0) carries no creep force
@@ -212,8 +227,8 @@ class Wheelset(RigidBody):
         self._normal = loads
         self._frames = frames
         gyro = -self.I_yy * (V / r0) * phi_dot
-        # the contact carries the vertical force and roll moment by constraint: only y and yaw act
-        return ca.vertcat(0.0, F[1], 0.0), ca.vertcat(0.0, 0.0, M[2] + gyro)
+        # the contact carries the vertical force and roll moment by constraint: y, spin and yaw act
+        return ca.vertcat(0.0, F[1], 0.0), ca.vertcat(0.0, M[1], M[2] + gyro)
 
     def _outputs(self) -> dict[str, ca.SX]:
         out = {"y_rel": self.y_rel, "F_flange": self._flange}

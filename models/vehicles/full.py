@@ -23,6 +23,16 @@ static load each) and the primary vertical damper, all between the axle box and 
 frame; per bogie side the flexicoil pair (k_y, k_z), the secondary vertical dampers, the
 lateral damper, yaw stiffness, traction link, bump stop and the two yaw dampers.
 
+Longitudinal motion.  The vehicle's x DoF are free against its reference frame (which
+moves at the speed V): no traction force holds them.  The drive couplings hold each
+wheelset's spin near V / r_c (torsion springs to the frame), so a wheelset hunting at large
+amplitude on its larger mean rolling radius pushes the vehicle ahead of its reference
+until the mean creepage is gone (0.1 m/s in flange hunting at 220 km/h on worn-0.40; the
+x positions grow over a run, and nothing depends on them).  This is the free rolling of
+the lateral model's free spin reached the other way: holding the car body to the reference
+instead (a stiff longitudinal spring) keeps a traction-like mean creepage and raised the
+ramp-down critical speed on worn-0.40 from 195 to 235 km/h.
+
 Static equilibrium.  Every spring carries its static load as a preload and the Hertz
 contact its static approach (:class:`ElasticWheelset`; with the static spin creep
 forces, which depend on the speed V), the rail supports their wheel's static force: the
@@ -67,15 +77,13 @@ FULL_SECTIONS = ("axlebox", "rail", "wheel_rail", "drive")
 #: CREEP_OFFSET + CREEP_RATE CREEP_SPEED / V (module docstring: 5890, 3771 and 2585 1/s at 50, 80
 #: and 120 km/h; the fit gives 5950, 3831 and 2654)
 CONTACT_RATE, CREEP_OFFSET, CREEP_RATE, CREEP_SPEED = 2600.0, 300.0, 5650.0, 50 * KMH
-#: the lowest speed of the analyses (m/s): a run that does not say its speeds gets this step
-LOWEST_SPEED = 50 * KMH
 
 
 def max_step(min_speed: float | None = None) -> float:
     """The longest RK4 sub-step (s) for a run whose speed stays above ``min_speed`` (m/s):
     h = 2 / max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE CREEP_SPEED / V), so |s h| <= 2 for
     the fastest modes (module docstring).  None: the lowest speed of the analyses, 50 km/h."""
-    speed = LOWEST_SPEED if min_speed is None else max(float(min_speed), MIN_SPEED)
+    speed = lateral.LOWEST_SPEED if min_speed is None else max(float(min_speed), MIN_SPEED)
     return 2.0 / max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE * CREEP_SPEED / speed)
 
 

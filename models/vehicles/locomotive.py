@@ -9,8 +9,10 @@ lateral bump stops and two MR yaw dampers 2.78 m apart.
     structure (fidelity, creep law, strategy, tau63 > 0 or not, contact preset)  -> rebuild
     every value in models/data/locomotive.toml and mr_damper.toml             -> tunable
 
-Fidelity "lateral": body and frames y, roll, yaw; wheelsets y, yaw (their roll and height
-follow the contact geometry).  Adding DoF later means choosing DoF: the components and
+Fidelity "lateral": body and frames y, roll, yaw; wheelsets y, spin perturbation (pitch) and
+yaw (their roll and height follow the contact geometry).  Time step: the fastest mode is
+each wheelset's free spin damped by the longitudinal creep forces, |s| ~ 1 / V
+(:func:`max_step`): a 1 ms sample is one RK4 step above about 117 km/h, two or three below.  Adding DoF later means choosing DoF: the components and
 connections do not change.  Wheelsets are numbered from the front: ws1, ws2 in
 ``front_bogie``, ws3, ws4 in ``rear_bogie``.  Positions x forward from the body centre.
 """
@@ -19,26 +21,40 @@ from __future__ import annotations
 from collections.abc import Mapping
 from functools import lru_cache
 
-from models.components import Motion, RigidBody, SpringDamper
+from models.components import KMH, Motion, RigidBody, SpringDamper
 from models.components.bodies import GRAVITY
 from models.components.data_block import DataBlock
 from models.components.forces import BumpStop
 from models.components.mr_curves import check_mr_parameters
 from models.components.mr_damper import BogieTrackAngle, MRYawDamper
-from models.components.wheelset import Wheelset
+from models.components.wheelset import MIN_SPEED, Wheelset
 from models.contact.polach import PolachParams
 from models.contact.presets import contact_table
 from models.core import System
 from models.data import Entry, load
 
 FIDELITY_DOFS = {
-    "lateral": {"carbody": ("y", "roll", "yaw"), "frame": ("y", "roll", "yaw"), "wheelset": ("y", "yaw")},
+    "lateral": {"carbody": ("y", "roll", "yaw"), "frame": ("y", "roll", "yaw"), "wheelset": ("y", "pitch", "yaw")},
     "full": {"carbody": ("x", "y", "z", "roll", "pitch", "yaw"), "frame": ("x", "y", "z", "roll", "pitch", "yaw"),
              "wheelset": ("x", "y", "z", "roll", "pitch", "yaw"), "axlebox": ("y", "pitch"), "rail": ("y", "z")},
 }
 TUNABLE_SECTIONS = ("mass", "primary", "secondary", "traction", "bump_stop", "flange")
 #: yaw damper models: MR (rigidly mounted), MR on elastic mounts (series stiffness), linear viscous
 YAW_DAMPERS = ("mr", "mr-mounts", "viscous")
+#: the lateral model's fastest eigenvalue, a wheelset's free spin damped by the longitudinal
+#: creep forces: |s| = SPIN_CREEP_RATE / V (m/s^2; measured |s| V = 6.0e4 on s1002-60e1-1:40 with
+#: Kalker, the stiffest preset, 3.3-4.7e4 on the others, at every speed)
+SPIN_CREEP_RATE = 6.5e4
+#: the lowest speed of the analyses (m/s): a run that does not say its speeds gets its step
+LOWEST_SPEED = 50 * KMH
+
+
+def max_step(min_speed: float | None = None) -> float:
+    """The longest RK4 sub-step (s) of the lateral model for a run whose speed stays above
+    ``min_speed`` (m/s; None: 50 km/h): h = 2 V / SPIN_CREEP_RATE, so |s h| <= 2 (RK4 is stable
+    to 2.8 on the real axis)."""
+    speed = LOWEST_SPEED if min_speed is None else max(float(min_speed), MIN_SPEED)
+    return 2.0 * speed / SPIN_CREEP_RATE
 
 
 def parameter_entries(overrides: Mapping[str, float] | None = None) -> dict[str, Entry]:
@@ -126,7 +142,7 @@ def build(fidelity: str = "lateral", contact: str = "worn-0.40", creep_law: str 
     if fidelity not in FIDELITY_DOFS:
         raise ValueError(f"unknown fidelity {fidelity!r}; choose from {sorted(FIDELITY_DOFS)}")
     return assemble(fidelity, contact, creep_law, strategy, lag, yaw_damper, parameter_entries(overrides),
-                    TUNABLE_SECTIONS, lateral_running_gear)
+                    TUNABLE_SECTIONS, lateral_running_gear, max_step=max_step)
 
 
 def assemble(fidelity: str, contact: str, creep_law: str, strategy: str, lag: bool, yaw_damper: str,
