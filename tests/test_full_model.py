@@ -257,8 +257,8 @@ def test_ramp_down_critical_speed_close_to_lateral_with_stiff_series_compliances
     bearings are stiff (measured 195 against 201 km/h): the wheelsets of both roll freely on
     their mean radius (the lateral model by its free spin, the full one by its vehicle
     running ahead of the reference, see models/vehicles/full.py).  Within 10 %."""
+    from analysis.commands.findings import full_vs_lateral_ramp_down
     from analysis.critical_speed import critical_speed_run
-    full, lateral = (locomotive(fidelity, contact="worn-0.40") for fidelity in ("full", "lateral"))
-    v_full = critical_speed_run(full, full.params({"rail.k_y": 1e9, "axlebox.k_bearing": 1e9})).speed_kmh
-    v_lat = critical_speed_run(lateral).speed_kmh
-    assert v_full == pytest.approx(v_lat, rel=0.10)
+    speeds = full_vs_lateral_ramp_down(critical_speed_run(locomotive(contact="worn-0.40")).speed_kmh)
+    assert speeds["full, rails and bearings stiff"] == pytest.approx(speeds["lateral"], rel=0.10)
+    assert speeds["full"] < speeds["full, rails and bearings stiff"]

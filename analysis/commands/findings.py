@@ -57,7 +57,24 @@ def findings() -> dict:
         **{f"mounts, {lvl:g} %": critical_speed_run(locomotive(yaw_damper="mr-mounts", force_level=lvl / 100)).speed_kmh
            for lvl in (100, 150, 300)}}
     out["full_vs_lateral_kmh"] = full_vs_lateral()
+    out["full_vs_lateral_ramp_down_kmh"] = full_vs_lateral_ramp_down(ramp.speed_kmh)
     return out
+
+
+#: the full model's series compliances that the lateral model does not have, made stiff
+STIFF_SERIES = {"rail.k_y": 1e9, "axlebox.k_bearing": 1e9}
+
+
+def full_vs_lateral_ramp_down(lateral_kmh: float) -> dict:
+    """The paper's ramp-down on worn-0.40 (MR Full-on 100 %): the lateral model's value, the
+    full model's, and the full model's with its rails and bearings stiff (README, the full
+    model)."""
+    from analysis.critical_speed import critical_speed_run
+    from models.vehicles.locomotive import locomotive
+
+    full = locomotive("full", contact="worn-0.40")
+    return {"lateral": lateral_kmh, "full": critical_speed_run(full).speed_kmh,
+            "full, rails and bearings stiff": critical_speed_run(full, full.params(STIFF_SERIES)).speed_kmh}
 
 
 #: what is left between the models (the rails' lateral elasticity), and the vertical
