@@ -3,12 +3,12 @@ normal loads and creep forces (Kalker linear or Polach).
 
 Free DoF: lateral displacement y, yaw psi (track axes; the rails are fixed in space at
 the track's alignment y_t(s) and cross-level angle phi_c(s) under the wheelset) and the
-spin perturbation theta (pitch; the spin is Omega = V / r0 + theta').  The spin is free:
-nothing but the longitudinal creep forces acts on it (a coasting wheelset, or a drive
-whose motor torque is small against them), so the wheelset rolls at the mean rolling
-radius of its two wheels.  Held at V / r0 instead, a wheelset hunting with a mean radius
-r_m > r0 (large amplitude on a worn profile) would keep a traction-like creepage
-(r_m - r0) / r0 on both wheels, which takes adhesion from the lateral direction and
+spin perturbation theta (pitch; the spin is Omega = V / r_c + theta', r_c below).  The
+spin is free: nothing but the longitudinal creep forces acts on it (a coasting wheelset,
+or a drive whose motor torque is small against them), so the wheelset rolls at the mean
+rolling radius of its two wheels.  Held at V / r_c instead, a wheelset hunting with a mean
+radius r_m > r_c (large amplitude on a worn profile) would keep a traction-like creepage
+(r_m - r_c) / r_c on both wheels, which takes adhesion from the lateral direction and
 holds the hunting down: on worn-0.40 the ramp-down critical speed would be 251 km/h
 instead of 201 (the full model, whose vehicle is free to run ahead of its reference:
 195 km/h with its rails and bearings stiff).
