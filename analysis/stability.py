@@ -118,17 +118,27 @@ def label_mode(state_names: Sequence[str], vector: np.ndarray, frequency: float 
     that body's largest DoF: ``"front_bogie.frame yaw"``.  A wheelset (a key of
     ``kinematic_hz``, its Klingel frequency V / L in Hz) dominated by y or yaw whose
     frequency lies in HUNTING_BAND times the kinematic one is ``"ws1 hunting"``."""
+    return mode_labels(state_names, np.asarray(vector)[:, None], [frequency], kinematic_hz)[0]
+
+
+def mode_labels(state_names: Sequence[str], vectors: np.ndarray, frequencies: Sequence[float],
+                kinematic_hz: Mapping[str, float] | None = None) -> list[str]:
+    """:func:`label_mode` of every column of ``vectors`` (states x modes) at once."""
     layout = _position_layout(tuple(state_names))
     if not layout:
         raise ValueError("label_mode: no position states (names '<body>.<dof>') among the states")
-    amplitude = np.abs(vector)
-    body = max(layout, key=lambda b: amplitude[layout[b][0]].sum())
-    index, dofs = layout[body]
-    dof = dofs[int(np.argmax(amplitude[index]))]
-    f_kin = (kinematic_hz or {}).get(body)
-    if f_kin and dof in ("y", "yaw") and HUNTING_BAND[0] <= frequency / f_kin <= HUNTING_BAND[1]:
-        return f"{body} hunting"
-    return f"{body} {dof}"
+    bodies = list(layout)
+    amplitude = np.abs(vectors)
+    dominant = np.argmax(np.stack([amplitude[layout[b][0]].sum(axis=0) for b in bodies]), axis=0)
+    labels = []
+    for k, b in enumerate(dominant):
+        body = bodies[b]
+        index, dofs = layout[body]
+        dof = dofs[int(np.argmax(amplitude[index, k]))]
+        f_kin = (kinematic_hz or {}).get(body)
+        hunting = f_kin and dof in ("y", "yaw") and HUNTING_BAND[0] <= frequencies[k] / f_kin <= HUNTING_BAND[1]
+        labels.append(f"{body} hunting" if hunting else f"{body} {dof}")
+    return labels
 
 
 def klingel_wavelengths(model: CompiledModel, p: np.ndarray) -> dict[str, float]:
@@ -157,10 +167,8 @@ def _modal_dataset(model: CompiledModel, A: np.ndarray, dim: str, coord: np.ndar
                                np.abs(vectors[:, positions, :]).argmax(axis=1)[:, None, :], axis=1)
     vectors = vectors / pivot
     freq, zeta = frequency_hz(values), damping_ratio(values)
-    labels = []
-    for k in range(values.shape[1]):
-        votes = Counter(label_mode(names, vectors[i, :, k], freq[i, k], kinematic[i]) for i in range(len(coord)))
-        labels.append(votes.most_common(1)[0][0])
+    per_point = [mode_labels(names, vectors[i], freq[i], kinematic[i]) for i in range(len(coord))]
+    labels = [Counter(point[k] for point in per_point).most_common(1)[0][0] for k in range(values.shape[1])]
     order = np.lexsort((-freq.max(axis=0), zeta.min(axis=0)))  # least damped first, conjugates together
     return xr.Dataset(
         {"eigenvalue": ((dim, "mode"), values[:, order]),
