@@ -214,13 +214,31 @@ def root_locus(model: CompiledModel, parameter: str, values: Sequence[float], sp
 
 
 # -- critical speed -----------------------------------------------------------------------------
-def _largest_oscillatory_real_part(eigenvalues: np.ndarray) -> np.ndarray:
-    """max Re s over the oscillatory eigenvalues (rows of a 2-D array, or one 1-D set);
-    where none is oscillatory, the largest real part of all."""
+def least_damped(eigenvalues: np.ndarray) -> np.ndarray:
+    """The least damped oscillatory eigenvalue (|Im s| > OSCILLATORY |s|) of each row of a
+    2-D array (or of one 1-D set); where none is oscillatory, the one of largest real part."""
     s = np.atleast_2d(eigenvalues)
     oscillatory = np.abs(s.imag) > OSCILLATORY * np.abs(s)
-    g = np.where(oscillatory, s.real, -np.inf).max(axis=1)
-    return np.where(np.isfinite(g), g, s.real.max(axis=1))
+    pick = np.where(oscillatory.any(axis=1), np.argmax(np.where(oscillatory, s.real, -np.inf), axis=1),
+                    np.argmax(s.real, axis=1))
+    return s[np.arange(len(s)), pick]
+
+
+def growth_rates(model: CompiledModel, speeds: Sequence[float], x0=None, z0=None, p=None,
+                 speed_input: str = SPEED_INPUT) -> np.ndarray:
+    """g(V) = Re s of the least damped oscillatory mode at each speed (1/s): > 0, it grows."""
+    x0, z0, p = _operating_point(model, x0, z0, p)
+    A = system_matrices(model, x0, z0, _speed_inputs(model, np.asarray(speeds, dtype=float).ravel(), speed_input), p)
+    return least_damped(np.linalg.eigvals(A)).real
+
+
+def unstable_band(model: CompiledModel, speeds: Sequence[float], x0=None, z0=None, p=None,
+                  speed_input: str = SPEED_INPUT) -> tuple[float, float] | None:
+    """(lowest, highest) speed of the grid at which an oscillatory mode grows (m/s), or None:
+    a mode that goes unstable at the linear critical speed may restabilise above it."""
+    speeds = np.asarray(speeds, dtype=float).ravel()
+    unstable = speeds[growth_rates(model, speeds, x0, z0, p, speed_input) > 0]
+    return (float(unstable.min()), float(unstable.max())) if unstable.size else None
 
 
 def linear_critical_speed(model: CompiledModel, speeds: Sequence[float], x0=None, z0=None, p=None,
@@ -235,9 +253,7 @@ def linear_critical_speed(model: CompiledModel, speeds: Sequence[float], x0=None
     speeds = np.asarray(speeds, dtype=float).ravel()
     if len(speeds) < 2 or np.any(np.diff(speeds) <= 0):
         raise ValueError("linear_critical_speed needs an ascending grid of at least two speeds")
-    x0, z0, p = _operating_point(model, x0, z0, p)
-    A = system_matrices(model, x0, z0, _speed_inputs(model, speeds, speed_input), p)
-    g = _largest_oscillatory_real_part(np.linalg.eigvals(A))
+    g = growth_rates(model, speeds, x0, z0, p, speed_input)
     if g[0] >= 0:
         raise ValueError(f"model {model.name!r} is already unstable at the lowest speed {speeds[0]:.6g} m/s "
                          f"(max real part {g[0]:.4g} 1/s): start the grid lower")
@@ -247,8 +263,7 @@ def linear_critical_speed(model: CompiledModel, speeds: Sequence[float], x0=None
     i = unstable[0]
 
     def margin(V: float) -> float:
-        A_V = system_matrices(model, x0, z0, _speed_inputs(model, np.array([V]), speed_input), p)[0]
-        return float(_largest_oscillatory_real_part(np.linalg.eigvals(A_V))[0])
+        return float(growth_rates(model, [V], x0, z0, p, speed_input)[0])
 
     return brentq(margin, speeds[i - 1], speeds[i], xtol=xtol * speeds[i], rtol=4 * np.finfo(float).eps)
 

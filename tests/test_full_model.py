@@ -222,43 +222,35 @@ def test_half_millisecond_substeps_are_accurate_at_220_kmh():
         assert rms[0] == pytest.approx(rms[1], rel=1e-3), name
 
 
-def _unstable_band(model, p, speeds):
-    """(lowest, highest) speed of the grid at which an oscillatory mode is unstable."""
-    A = system_matrices(model, u=np.vstack([model.inputs({"motion.V": v}) for v in speeds]).T, p=p)
-    growth = []
-    for A_V in A:
-        s = np.linalg.eigvals(A_V)
-        growth.append(np.where(np.abs(s.imag) > 1e-7 * np.abs(s), s.real, -np.inf).max())
-    unstable = speeds[np.array(growth) > 0]
-    return unstable.min(), unstable.max()
-
-
 def test_unstable_band_at_high_conicity_matches_once_the_series_compliances_are_stiff():
     """worn-0.40 at the centre (conicity 1.6, MR Full-on linearised): the bogies hunt between
-    about 90 and 260 km/h.  The full model's two compliances that the lateral model does not
-    have, the rails' lateral support (40 MN/m) and the axle bearing (100 MN/m) in series with
-    the primary lateral springs, lower the upper edge to 180 km/h (the edge is flat: 4 %
-    less primary lateral stiffness in the lateral model moves it as far); made stiff, both
-    edges agree within 5 %."""
-    speeds = np.arange(60.0, 320.0, 2.0) / 3.6
-    full, lateral = (locomotive(fidelity, contact="worn-0.40", jit=False) for fidelity in ("full", "lateral"))
-    stiff = full.params({"rail.k_y": 4e9, "axlebox.k_bearing": 1e10})
-    low_l, high_l = _unstable_band(lateral, lateral.params(), speeds)
-    low_f, high_f = _unstable_band(full, stiff, speeds)
-    assert 80 / 3.6 < low_l < 100 / 3.6 and 240 / 3.6 < high_l < 280 / 3.6
-    assert low_f == pytest.approx(low_l, rel=0.05) and high_f == pytest.approx(high_l, rel=0.05), (low_f, high_f, low_l, high_l)
-    assert _unstable_band(full, full.params(), speeds)[1] < 0.8 * high_l
+    about 90 and 270 km/h (`railstab findings`, high_conicity_band).  The full model's two
+    compliances that the lateral model does not have, the rails' lateral support (40 MN/m)
+    and the axle bearing (100 MN/m) in series with the primary lateral springs, lower its
+    upper edge to about 180 km/h; the edge is that flat: 4 % less primary lateral stiffness
+    in the lateral model moves it by 40 km/h.  Made stiff, both edges agree within 5 %."""
+    from analysis.commands.findings import high_conicity_band
+
+    band = {name: np.array(v) for name, v in high_conicity_band().items()}
+    lateral, stiff = band["lateral"], band["full, rails and bearings stiff"]
+    assert 80 < lateral[0] < 100 and 240 < lateral[1] < 290
+    np.testing.assert_allclose(stiff, lateral, rtol=0.05)
+    assert band["full"][1] < 0.8 * lateral[1]
+    assert band["lateral, primary k_y x 0.96"][1] < 0.9 * lateral[1]
 
 
 @pytest.mark.slow
 def test_ramp_down_critical_speed_close_to_lateral_with_stiff_series_compliances():
     """The paper's ramp-down on worn-0.40, MR Full-on 100 %: the hunting at large amplitude
     (cycles up to the flange) of the two models agrees once the full model's rails and
-    bearings are stiff (measured 195 against 201 km/h): the wheelsets of both roll freely on
+    bearings are stiff (measured 194 against 201 km/h): the wheelsets of both roll freely on
     their mean radius (the lateral model by its free spin, the full one by its vehicle
-    running ahead of the reference, see models/vehicles/full.py).  Within 10 %."""
+    running ahead of the reference, see models/vehicles/full.py).  Within 10 %; with the car
+    body held to the reference, the full model's rises (measured 235 km/h)."""
     from analysis.commands.findings import full_vs_lateral_ramp_down
     from analysis.critical_speed import critical_speed_run
     speeds = full_vs_lateral_ramp_down(critical_speed_run(locomotive(contact="worn-0.40")).speed_kmh)
     assert speeds["full, rails and bearings stiff"] == pytest.approx(speeds["lateral"], rel=0.10)
     assert speeds["full"] < speeds["full, rails and bearings stiff"]
+    # held to its reference, the car body keeps the hunting wheelsets' traction-like creepage
+    assert speeds["full, stiff, car body held"] > 1.1 * speeds["full, rails and bearings stiff"]

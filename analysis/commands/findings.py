@@ -4,8 +4,9 @@ Linear critical speeds of worn-0.40 (centre slope and 3 mm equivalent conicity),
 ramp-down critical and vanishing speeds, the limit-cycle amplitude at constant speed from
 a small and a large excitation, the linear-vs-ramp-down cross-check, and the
 sensitivities to the bogie yaw stiffness reading, the friction coefficient and elastic
-damper mounts, and the linear critical speeds of the full against the lateral model with
-what moves the full model's.  About half a minute on one core.
+damper mounts; the full against the lateral model: linear critical speeds and what moves
+them, the unstable band at high conicity, and the ramp-downs (with the full model's car
+body also held to its reference).  About a minute on one core.
 """
 from __future__ import annotations
 
@@ -57,41 +58,87 @@ def findings() -> dict:
         **{f"mounts, {lvl:g} %": critical_speed_run(locomotive(yaw_damper="mr-mounts", force_level=lvl / 100)).speed_kmh
            for lvl in (100, 150, 300)}}
     out["full_vs_lateral_kmh"] = full_vs_lateral()
+    out["high_conicity_band_kmh"] = high_conicity_band()
     out["full_vs_lateral_ramp_down_kmh"] = full_vs_lateral_ramp_down(ramp.speed_kmh)
     return out
 
 
 #: the full model's series compliances that the lateral model does not have, made stiff
+#: (as stiff as its 0.5 ms RK4 sub-steps allow: rail on 1e9 N/m about 320 Hz)
 STIFF_SERIES = {"rail.k_y": 1e9, "axlebox.k_bearing": 1e9}
 
 
 def full_vs_lateral_ramp_down(lateral_kmh: float) -> dict:
     """The paper's ramp-down on worn-0.40 (MR Full-on 100 %): the lateral model's value, the
-    full model's, and the full model's with its rails and bearings stiff (README, the full
-    model)."""
+    full model's, the full model's with its rails and bearings stiff, and that with its car
+    body held to the reference by a longitudinal spring, so that a wheelset hunting on a
+    larger mean radius keeps a traction-like creepage (README, the full model)."""
     from analysis.critical_speed import critical_speed_run
     from models.vehicles.locomotive import locomotive
 
     full = locomotive("full", contact="worn-0.40")
+    held = held_to_reference()
     return {"lateral": lateral_kmh, "full": critical_speed_run(full).speed_kmh,
-            "full, rails and bearings stiff": critical_speed_run(full, full.params(STIFF_SERIES)).speed_kmh}
+            "full, rails and bearings stiff": critical_speed_run(full, full.params(STIFF_SERIES)).speed_kmh,
+            "full, stiff, car body held": critical_speed_run(held, held.params(STIFF_SERIES)).speed_kmh}
+
+
+def held_to_reference(stiffness: float = 1e6, damping: float = 2e6):
+    """The full locomotive (worn-0.40) with its car body tied to the moving reference frame
+    by a longitudinal spring-damper (N/m, N s/m): an edit of the model, not a preset."""
+    from models.components import SpringDamper
+    from models.components.bodies import Ground
+    from models.vehicles.locomotive import build
+
+    loco = build("full", contact="worn-0.40")
+    ground = loco.add(Ground("reference"))
+    hold = loco.add(SpringDamper("speed_hold", k=(stiffness, 0, 0), c=(damping, 0, 0)))
+    loco.connect(hold.a, ground.port("frame"))
+    loco.connect(hold.b, loco["carbody"].cog)
+    return loco.flatten().compile()
+
+
+def high_conicity_band() -> dict:
+    """(lowest, highest) speed (km/h) at which the bogies hunt on worn-0.40 at the centre
+    (conicity 1.6, MR Full-on linearised): the lateral model, the lateral model with 4 % less
+    primary lateral stiffness (how flat the upper edge is), the full model, and the full
+    model with its rails and bearings stiff."""
+    from analysis.stability import unstable_band
+    from models.vehicles.locomotive import locomotive
+
+    speeds = np.arange(60.0, 320.0, 2.0) * KMH
+    lateral, full = (locomotive(fidelity, contact="worn-0.40", jit=False) for fidelity in ("lateral", "full"))
+    cases = {"lateral": (lateral, lateral.params()),
+             "lateral, primary k_y x 0.96": (lateral, scaled(lateral, {"primary.k_y": 0.96})),
+             "full": (full, full.params()), "full, rails and bearings stiff": (full, full.params(STIFF_SERIES))}
+    out = {}
+    for name, (model, p) in cases.items():
+        band = unstable_band(model, speeds, p=p)
+        out[name] = None if band is None else [v / KMH for v in band]
+    return out
+
+
+def scaled(model, factors: dict) -> np.ndarray:
+    """The model's parameters with the named ones multiplied by their factors."""
+    p = model.params()
+    return model.params({k: f * model.param(p, k) for k, f in factors.items()})
 
 
 #: what is left between the models (the rails' lateral elasticity), and the vertical
-#: suspension, to which both respond alike through the wheelsets' load transfer (README)
-FULL_VARIANTS = {"rigid rails": {"rail.k_y": 4e9, "rail.k_z": 1.5e10},
-                 "primary k_z x 100": {"primary.k_z": 2.42e8}, "primary k_z x 0.1": {"primary.k_z": 2.42e5},
-                 "secondary k_z x 100": {"secondary.k_z": 1.2e8},
-                 "bearing x 100": {"axlebox.k_bearing": 1e10}, "no contact damping": {"wheel_rail.c_contact": 0.0}}
+#: suspension, to which both respond alike through the wheelsets' load transfer (README):
+#: factors on the models' own values
+FULL_VARIANTS = {"rigid rails": {"rail.k_y": 100, "rail.k_z": 100},
+                 "primary k_z x 100": {"primary.k_z": 100}, "primary k_z x 0.1": {"primary.k_z": 0.1},
+                 "secondary k_z x 100": {"secondary.k_z": 100},
+                 "bearing x 100": {"axlebox.k_bearing": 100}, "no contact damping": {"wheel_rail.c_contact": 0.0}}
 
 
 def least_damped_frequency(model, speed: float) -> float:
     """Frequency (Hz) of the least damped oscillatory mode at ``speed`` (m/s)."""
-    from analysis.stability import system_matrices
+    from analysis.linear import frequency_hz
+    from analysis.stability import least_damped, system_matrices
 
-    s = np.linalg.eigvals(system_matrices(model, u=model.inputs({SPEED_INPUT: speed}))[0])
-    oscillatory = np.abs(s.imag) > 0.1
-    return float(np.abs(s[np.argmax(np.where(oscillatory, s.real, -np.inf))].imag) / (2 * np.pi))
+    return float(frequency_hz(least_damped(np.linalg.eigvals(system_matrices(model, u=model.inputs({SPEED_INPUT: speed}))[0]))[0]))
 
 
 def full_vs_lateral() -> dict:
@@ -112,10 +159,9 @@ def full_vs_lateral() -> dict:
         out[f"{fidelity}, {law}: unstable mode, Hz"] = least_damped_frequency(model, v)
     for fidelity in ("full", "lateral"):
         model = models[(fidelity, "kalker")]
-        for name, values in FULL_VARIANTS.items():
-            known = {k: v for k, v in values.items() if k in model.p_names}
-            if known == values:  # the lateral model has no rails
-                out[f"{fidelity}, kalker, {name}"] = linear_critical_speed(model, speeds, p=model.params(known)) / KMH
+        for name, factors in FULL_VARIANTS.items():
+            if set(factors) <= set(model.p_names):  # the lateral model has no rails
+                out[f"{fidelity}, kalker, {name}"] = linear_critical_speed(model, speeds, p=scaled(model, factors)) / KMH
     return out
 
 

@@ -31,7 +31,7 @@ until the mean creepage is gone (0.1 m/s in flange hunting at 220 km/h on worn-0
 x positions grow over a run, and nothing depends on them).  This is the free rolling of
 the lateral model's free spin reached the other way: holding the car body to the reference
 instead (a stiff longitudinal spring) keeps a traction-like mean creepage and raised the
-ramp-down critical speed on worn-0.40 from 195 to 235 km/h.
+ramp-down critical speed on worn-0.40 from 194 to 238 km/h (`railstab findings`).
 
 Static equilibrium.  Every spring carries its static load as a preload and the Hertz
 contact its static approach (:class:`ElasticWheelset`; with the static spin creep
