@@ -393,3 +393,23 @@ def test_a_ramp_refines_its_step_only_where_its_speed_needs_it():
                     decimate=2, outputs=[])
     y, y_fine = ds["front_bogie.ws1.y"].values, fine["front_bogie.ws1.y"].values[:ds.sizes["time"]]
     assert np.abs(y - y_fine).max() < 1e-3 * np.abs(y_fine).max()
+
+
+@pytest.mark.parametrize("contact, creep_law", [("s1002-60e1-1:40", "kalker"), ("worn-0.40", "polach"),
+                                                ("s1002-60e1-1:20", "polach"), ("cone-0.15", "kalker")])
+def test_fastest_mode_within_the_step(contact, creep_law):
+    """RK4 is stable for |s h| < 2.8: the lateral model's fastest eigenvalue (a wheelset's free
+    spin on its longitudinal creep, |s| ~ 1 / V) times max_step(V) stays at or below 2 from 50
+    to 220 km/h on every contact; on the stiffest (1:40, Kalker) the rule is not wasteful
+    (|s h| >= 1.8), and 1 ms samples take one sub-step from about 117 km/h up."""
+    from analysis.stability import system_matrices
+    from models.vehicles.locomotive import max_step
+
+    model = locomotive(contact=contact, creep_law=creep_law, jit=False)
+    speeds = np.array([50.0, 80.0, 120.0, 220.0]) / 3.6
+    A = system_matrices(model, u=np.vstack([model.inputs({"motion.V": v}) for v in speeds]).T)
+    sh = np.array([np.abs(np.linalg.eigvals(a)).max() * max_step(v) for a, v in zip(A, speeds)])
+    assert sh.max() <= 2.0
+    if contact == "s1002-60e1-1:40":
+        assert sh.min() >= 1.8
+    assert [model.substeps(1e-3, 1, v / 3.6) for v in (50.0, 100.0, 120.0, 220.0)] == [3, 2, 1, 1]

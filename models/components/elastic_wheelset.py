@@ -103,7 +103,6 @@ class ElasticWheelset(Wheelset):
         self.y_rel = self.q["y"] - rail_y
         self.y_rel_rate = self.qd["y"] - rail_y_rate
         self.geometry = dict(zip(self.contact.name_out(), self.contact(self.y_rel)))
-        self.centred = dict(zip(self.contact.name_out(), (float(v) for v in self.contact(0.0))))
         return {}  # all six DoF are free
 
     # -- the reference (static) contact ---------------------------------------------------------

@@ -93,9 +93,10 @@ class Wheelset(RigidBody):
         self.flange_clearance = table.flange_clearance() if self.flange else None
         self.table = table.tread_only() if self.flange else table
         self.contact = self.table.to_casadi()
-        centred = dict(zip(self.contact.name_out(), (float(v) for v in self.contact(0.0))))
+        #: the table at the centred position (y = 0), the reference of the displacements
+        self.centred = dict(zip(self.contact.name_out(), (float(v) for v in self.contact(0.0))))
         #: the radius the centred wheelset rolls on (the table's r at y = 0, within 0.3 mm of r0)
-        self.rolling_radius = 0.5 * (centred["r_left"] + centred["r_right"])
+        self.rolling_radius = 0.5 * (self.centred["r_left"] + self.centred["r_right"])
         inertia = (inertia[0], spin_inertia, inertia[2])  # the spin perturbation is the pitch DoF
         super().__init__(name, mass, inertia, dofs=self.DOFS, position=position, sources=sources)
         self.I_yy = self.I[1]
@@ -126,10 +127,10 @@ class Wheelset(RigidBody):
         self.geometry = dict(zip(self.contact.name_out(), self.contact(y_rel)))
         self.y_rel = y_rel
         dphi, dz = self.geometry["phi_slope"], self.geometry["z_slope"]
-        centred = dict(zip(self.contact.name_out(), (float(v) for v in self.contact(0.0))))
         # displacements from the centred reference position, in which the preloads balance
-        return {"roll": (self.geometry["phi"] - centred["phi"] + self.track_cant, dphi * y_rel_rate + self.track_cant_rate),
-                "z": (self.geometry["z"] - centred["z"], dz * y_rel_rate)}
+        c = self.centred
+        return {"roll": (self.geometry["phi"] - c["phi"] + self.track_cant, dphi * y_rel_rate + self.track_cant_rate),
+                "z": (self.geometry["z"] - c["z"], dz * y_rel_rate)}
 
     # -- wheel-rail forces ------------------------------------------------------------------
     @staticmethod

@@ -61,7 +61,6 @@ from models.components.axlebox import AxleBox
 from models.components.bodies import GRAVITY
 from models.components.data_block import DataBlock
 from models.components.elastic_wheelset import SIDES, ElasticWheelset
-from models.components.wheelset import MIN_SPEED
 from models.components.rail import Rail, TrackSupport
 from models.core import System
 from models.data import Entry, load
@@ -83,8 +82,7 @@ def max_step(min_speed: float | None = None) -> float:
     """The longest RK4 sub-step (s) for a run whose speed stays above ``min_speed`` (m/s):
     h = 2 / max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE CREEP_SPEED / V), so |s h| <= 2 for
     the fastest modes (module docstring).  None: the lowest speed of the analyses, 50 km/h."""
-    speed = lateral.LOWEST_SPEED if min_speed is None else max(float(min_speed), MIN_SPEED)
-    return 2.0 / max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE * CREEP_SPEED / speed)
+    return 2.0 / max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE * CREEP_SPEED / lateral.run_speed(min_speed))
 
 
 def parameter_entries(overrides: Mapping[str, float] | None = None) -> dict[str, Entry]:

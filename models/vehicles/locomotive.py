@@ -49,12 +49,17 @@ SPIN_CREEP_RATE = 6.5e4
 LOWEST_SPEED = 50 * KMH
 
 
+def run_speed(min_speed: float | None) -> float:
+    """The speed (m/s) a step rule plans for: a run's lowest speed (None: LOWEST_SPEED),
+    not below the wheelsets' creepage floor MIN_SPEED."""
+    return LOWEST_SPEED if min_speed is None else max(float(min_speed), MIN_SPEED)
+
+
 def max_step(min_speed: float | None = None) -> float:
     """The longest RK4 sub-step (s) of the lateral model for a run whose speed stays above
     ``min_speed`` (m/s; None: 50 km/h): h = 2 V / SPIN_CREEP_RATE, so |s h| <= 2 (RK4 is stable
     to 2.8 on the real axis)."""
-    speed = LOWEST_SPEED if min_speed is None else max(float(min_speed), MIN_SPEED)
-    return 2.0 * speed / SPIN_CREEP_RATE
+    return 2.0 * run_speed(min_speed) / SPIN_CREEP_RATE
 
 
 def parameter_entries(overrides: Mapping[str, float] | None = None) -> dict[str, Entry]:
