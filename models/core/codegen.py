@@ -174,10 +174,13 @@ def _library(name: str, source: str) -> Path:
     return lib
 
 
-def _source(fun: ca.Function) -> str:
+def _compiled(fun: ca.Function, driver: str, **sizes) -> Path:
+    """The library of ``fun``'s C code with its driver (a template filled with the name, the
+    argument and result counts and ``sizes``)."""
     cg = ca.CodeGenerator(f"{fun.name()}.c", {"with_header": False})
     cg.add(fun)
-    return cg.dump()
+    loop = driver.format(name=fun.name(), n_arg=max(fun.sz_arg(), 1), n_res=max(fun.sz_res(), 1), **sizes)
+    return _library(fun.name(), cg.dump() + loop)
 
 
 def jit(fun: ca.Function):
@@ -186,9 +189,7 @@ def jit(fun: ca.Function):
     if c_compiler() is None:
         warn_no_compiler()
         return fun
-    driver = _MAP_DRIVER.format(name=fun.name(), n_arg=max(fun.sz_arg(), 1), n_res=max(fun.sz_res(), 1),
-                                n_in=fun.n_in(), n_out=fun.n_out())
-    return NativeFunction(fun, _library(fun.name(), _source(fun) + driver))
+    return NativeFunction(fun, _compiled(fun, _MAP_DRIVER, n_in=fun.n_in(), n_out=fun.n_out()))
 
 
 _DRIVER = """
@@ -238,7 +239,4 @@ class NativeStepper(_NativeLibrary):
 def jit_stepper(step: ca.Function) -> NativeStepper:
     """``step`` (xz, u, p) -> xz_next with its C driver loop, compiled and cached (the
     caller checks for a C compiler first)."""
-    name = step.name()
-    driver = _DRIVER.format(name=name, n_arg=max(step.sz_arg(), 1), n_res=max(step.sz_res(), 1),
-                            nu=step.size1_in(1), nxz=step.size1_in(0))
-    return NativeStepper(step, _library(name, _source(step) + driver))
+    return NativeStepper(step, _compiled(step, _DRIVER, nu=step.size1_in(1), nxz=step.size1_in(0)))
