@@ -123,14 +123,13 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
         rec_xz[:, :filled], rec_y[:, :filled] = saved["XZ"], saved["Y"]
     bar = _progress(progress, n_samples, start)
     picks = np.arange(0, chunk, decimate)  # recorded samples of a chunk
-    message, taken = None, 0
+    message = None
     k = start
     while k < n_samples:
         times = (k + np.arange(chunk)) * Ts
-        U = input_matrix(model, np.minimum(times, (n_samples - 1) * Ts), inputs)  # the last chunk is padded
-        v = lowest(np.minimum(times, (n_samples - 1) * Ts))
-        taken = max(taken, model.substeps(Ts, substeps, v))
-        XZ = np.asarray(model.stepper(Ts, substeps, chunk, min_speed=v)(xz, U, p))
+        held = np.minimum(times, (n_samples - 1) * Ts)  # the last chunk is padded with its last sample
+        U = input_matrix(model, held, inputs)
+        XZ = np.asarray(model.stepper(Ts, substeps, chunk, min_speed=lowest(held))(xz, U, p))
         take = min(chunk, n_samples - k)
         # a non-finite state stays non-finite: the last sample tells, the full scan locates it
         if not np.isfinite(XZ[:, take - 1]).all():
@@ -166,8 +165,9 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
     bar.close()
     t = np.arange(filled) * decimate * Ts
     XZ, Y = rec_xz[:, :filled], rec_y[:, :filled]
-    info = {"model": model.name, "Ts": Ts, "substeps": taken or model.substeps(Ts, substeps, lowest(np.zeros(1))),
-            "integrator": "rk4", **(attrs or {})}
+    # the most sub-steps a sample took: those of the run's lowest speed
+    finest = model.substeps(Ts, substeps, lowest(np.arange(n_samples) * Ts))
+    info = {"model": model.name, "Ts": Ts, "substeps": finest, "integrator": "rk4", **(attrs or {})}
     ds = to_dataset(model, t, XZ[:model.nx], XZ[model.nx:], Y, info, out_names)
     if message:
         raise SimulationError(f"{model.name}: {message}", ds)
