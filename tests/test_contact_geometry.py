@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 from models.contact.conicity import equivalent_conicity
-from models.contact.geometry import DERIVED_NAMES, OUTPUT_NAMES, TrackSetup, compute_contact_table, parse_inclination
+from models.contact.geometry import DERIVED_NAMES, OUTPUT_NAMES, parse_inclination
 from models.contact.presets import PRESETS, contact_table
-from models.contact.profiles import e60e1, s1002
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from models.contact.profiles import (MM, S1002_BREAKPOINTS_MM, E60E1_HALF_WIDTH_MM, e60e1_height_mm,
+from models.contact.profiles import (S1002_BREAKPOINTS_MM, E60E1_HALF_WIDTH_MM, e60e1_height_mm,
                                      load_profile, s1002_height_mm)
 
 

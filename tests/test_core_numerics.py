@@ -1,5 +1,4 @@
 """Compiled numerics: integration accuracy and order, Jacobians, modes, state space."""
-import casadi as ca
 import numpy as np
 import pytest
 

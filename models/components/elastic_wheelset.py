@@ -61,11 +61,10 @@ from collections.abc import Sequence
 import casadi as ca
 
 from models.components.bodies import DOFS
-from models.components.wheelset import MIN_SPEED, Wheelset
+from models.components.wheelset import MIN_SPEED, SIDES, Wheelset
 from models.contact.geometry import ContactTable
 from models.core import smooth
 
-SIDES = (("left", 1.0), ("right", -1.0))
 REFERENCE_ITERATIONS = 3
 
 
@@ -166,17 +165,12 @@ class ElasticWheelset(Wheelset):
         frames = {side: self.contact_frames(side, *angles[side]) for side in angles}
         pen = self.penetrations(angles)
         flange_force, flange_moment = self.flange_loads()
-        x_dot, y_dot, spin_dot = self.qd["x"], self.qd["y"], self.qd["pitch"]
-        phi_dot, psi, psi_dot = self.qd["roll"], self.q["yaw"], self.qd["yaw"]
         F, M = flange_force, flange_moment
         self._creepages, self._normal, self._penetration = {}, {}, {}
         on_rail = {}
         for side, s in SIDES:
-            r = g[f"r_{side}"]
-            rail_elastic_rate = self.rails[side].v[1] - self.track_y_rate
-            xi_x = 1 - r / self.rolling_radius + (x_dot - r * spin_dot - s * l0 * psi_dot) / V
-            xi_y = (y_dot + r * phi_dot - rail_elastic_rate - V * psi) / (V * g[f"cos_delta_{side}"])
-            spin = psi_dot / V - s * g[f"sin_delta_{side}"] / r0
+            # the rail's elastic velocity: the rail material moves, the track geometry does not
+            xi_x, xi_y, spin = self.creepages(side, s, V, rail_rate=self.rails[side].v[1] - self.track_y_rate)
             N, scale = self.normal_force(side, *pen[side])
             F_long, F_lat = self.creep(side, xi_x, xi_y, spin, N, V, scale=scale)
             tangent, normal, point = frames[side]
@@ -193,7 +187,7 @@ class ElasticWheelset(Wheelset):
             self.rails[side].apply(on_rail[side])
         self._frames = frames
         omega = V / r0
-        gyro = self.I_yy * omega * ca.vertcat(psi_dot, 0.0, -phi_dot)
+        gyro = self.I_yy * omega * ca.vertcat(self.qd["yaw"], 0.0, -self.qd["roll"])
         return F, M + gyro
 
     def _outputs(self) -> dict[str, ca.SX]:

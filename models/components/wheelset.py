@@ -64,6 +64,8 @@ from models.contact.kalker import kalker_forces
 from models.contact.polach import PolachParams, polach_forces
 
 CREEP_LAWS = ("polach", "kalker")
+#: the two wheels and the sign of their lateral arm (+l0 left)
+SIDES = (("left", 1.0), ("right", -1.0))
 MIN_SPEED = 0.5  # m/s, creepages are divided by max(V, MIN_SPEED)
 SPIN_INERTIA = 300.0  # kg m^2, default moment of inertia of a wheelset about its axle
 
@@ -179,6 +181,17 @@ class Wheelset(RigidBody):
         det = m11 * m22 - m12 * m21
         return (fz * m22 - m12 * mx) / det, (m11 * mx - m21 * fz) / det
 
+    def creepages(self, side: str, sign: float, V, rail_rate=0.0) -> tuple:
+        """(xi_x, xi_y, spin) of one wheel against its rail (module docstring; with the
+        longitudinal velocity x', zero without an x DoF, as :class:`ElasticWheelset` has it),
+        ``rail_rate`` the lateral velocity of the rail material under it (0: rails fixed)."""
+        g, r = self.geometry, self.geometry[f"r_{side}"]
+        q, qd = self.q, self.qd
+        xi_x = 1 - r / self.rolling_radius + (qd["x"] - r * qd["pitch"] - sign * self.table.l0 * qd["yaw"]) / V
+        xi_y = (qd["y"] + r * qd["roll"] - rail_rate - V * q["yaw"]) / (V * g[f"cos_delta_{side}"])
+        spin = qd["yaw"] / V - sign * g[f"sin_delta_{side}"] / self.table.r0
+        return xi_x, xi_y, spin
+
     def creep(self, side: str, xi_x, xi_y, spin, N, V, geometry: Mapping | None = None, scale=None):
         """Creep forces (longitudinal, lateral) of one wheel; the semi-axes of the table
         scale with the load as Hertz says, a, b ~ N^(1/3) (or by ``scale``, if the caller
@@ -197,21 +210,16 @@ class Wheelset(RigidBody):
         """Wheel-rail forces: the creep forces at the loads N1 of the balance without them,
         then the loads that carry them too, T_s = T_s(N1) N_s / N1 (module docstring), so
         that the vertical and roll balance of the wheelset is exact."""
-        g, l0, r0 = self.geometry, self.table.l0, self.table.r0
+        g, r0 = self.geometry, self.table.r0
         V = ca.fmax(self.V.value, MIN_SPEED)
         cant = self.track_cant
         flange_force, flange_moment = self.flange_loads()
         force, moment = force + flange_force, moment + flange_moment
         frames = {side: self.contact_frames(side, *angles) for side, angles in self.contact_angles(g, cant).items()}
         first = dict(zip(("left", "right"), self.normal_loads(force, moment, frames)))
-        psi, psi_dot, y_dot, phi_dot = self.q["yaw"], self.qd["yaw"], self.qd["y"], self.qd["roll"]
-        spin_dot = self.qd["pitch"]
         per_load, creepages = {}, {}
-        for side, sign in (("left", 1.0), ("right", -1.0)):
-            r = g[f"r_{side}"]
-            xi_x = 1 - r / self.rolling_radius - (r * spin_dot + sign * l0 * psi_dot) / V
-            xi_y = (y_dot + r * phi_dot - V * psi) / (V * g[f"cos_delta_{side}"])
-            spin = psi_dot / V - sign * g[f"sin_delta_{side}"] / r0
+        for side, sign in SIDES:
+            xi_x, xi_y, spin = self.creepages(side, sign, V)
             load = ca.fmax(first[side], 1.0)  # a lifting wheel (N1 <= 0) carries no creep force
             F_long, F_lat = self.creep(side, xi_x, xi_y, spin, load, V)
             per_load[side] = (ca.vertcat(F_long, 0.0, 0.0) + F_lat * frames[side][0]) / load
@@ -227,7 +235,7 @@ class Wheelset(RigidBody):
             M += ca.cross(point, wheel)
         self._normal = loads
         self._frames = frames
-        gyro = -self.I_yy * (V / r0) * phi_dot
+        gyro = -self.I_yy * (V / r0) * self.qd["roll"]
         # the contact carries the vertical force and roll moment by constraint: y, spin and yaw act
         return ca.vertcat(0.0, F[1], 0.0), ca.vertcat(0.0, M[1], M[2] + gyro)
 
