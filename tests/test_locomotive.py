@@ -413,3 +413,19 @@ def test_fastest_mode_within_the_step(contact, creep_law):
     if contact == "s1002-60e1-1:40":
         assert sh.min() >= 1.8
     assert [model.substeps(1e-3, 1, v / 3.6) for v in (50.0, 100.0, 120.0, 220.0)] == [3, 2, 1, 1]
+
+
+@pytest.mark.parametrize("contact", ["worn-0.40", "s1002-60e1-1:40", "s1002-60e1-1:20"])
+def test_centred_wheelset_rolls_on_the_table_radius(contact):
+    """The centred wheelset's contact points are not on the taping line: the table's r at
+    y = 0 lies below r0 by up to 0.3 mm, and the creepage is measured against it, so that
+    the centred state is an equilibrium with the spin free (no creep torque on the axle)."""
+    from models.components.wheelset import Wheelset
+    from models.contact.presets import contact_table
+
+    table = contact_table(contact)
+    wheelset = Wheelset("ws", table, 2870.0, (1750.0, 0.0, 1750.0), flange_stiffness=40e6)
+    assert 0.0 < table.r0 - wheelset.rolling_radius < 0.3e-3
+    model = locomotive(contact=contact, jit=False)
+    xdot = model.rhs(u=model.inputs({"motion.V": 220 / 3.6}))
+    assert np.abs(xdot[[model.index("x", f"{w}.pitch_dot") for w in WHEELSETS]]).max() < 1e-9
