@@ -84,8 +84,9 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
     """Fixed-step simulation with the compiled sampled RK4 step.
 
     Samples k = 0..N-1 at t_k = k Ts (N = round(t_end / Ts)); recorded: the states at
-    t_k (discrete states: those held during sample k) and the outputs at t_k, every
-    ``decimate``-th sample.  ``check(t, XZ, Y)`` (recorded samples) may return a message
+    t_k (discrete states: those held during sample k) and the outputs at t_k (computed by
+    the compiled step itself), every ``decimate``-th sample; neither ``decimate`` nor
+    ``outputs`` changes the trajectory.  ``check(t, XZ, Y)`` (recorded samples) may return a message
     to stop the run (e.g. derailment), or (message, index of the failing sample) to keep
     the run only up to that sample.  ``chunk`` is rounded to a multiple of ``decimate``.
     ``outputs``: the names of the outputs to record (default all).  ``min_speed`` (m/s):
@@ -109,7 +110,7 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
     xz = np.concatenate([model.states() if x0 is None else np.asarray(x0, float),
                          model.discrete_states() if z0 is None else np.asarray(z0, float)])
     out_names = model.y_names if outputs is None else list(outputs)
-    output_fun = model.output_map(chunk // decimate, None if outputs is None else tuple(out_names)) if out_names else None
+    out_rows = [model.index("y", name) for name in out_names]
     n_rec = -(-n_samples // decimate)
     rec_xz = np.empty((model.nx + model.nz, n_rec))
     rec_y = np.empty((len(out_names), n_rec))
@@ -129,7 +130,8 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
         times = (k + np.arange(chunk)) * Ts
         held = np.minimum(times, (n_samples - 1) * Ts)  # the last chunk is padded with its last sample
         U = input_matrix(model, held, inputs)
-        XZ = np.asarray(model.stepper(Ts, substeps, chunk, min_speed=lowest(held))(xz, U, p))
+        XZ, Y = model.stepper(Ts, substeps, chunk, min_speed=lowest(held))(xz, U, p, decimate)
+        Y = Y[out_rows]
         take = min(chunk, n_samples - k)
         # a non-finite state stays non-finite: the last sample tells, the full scan locates it
         if not np.isfinite(XZ[:, take - 1]).all():
@@ -143,8 +145,6 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
         states[:model.nx, 0] = xz[:model.nx]
         states[:model.nx, 1:] = XZ[:model.nx, picks[1:] - 1]
         states[model.nx:] = XZ[model.nx:, picks]
-        Y = (np.asarray(output_fun(states[:model.nx], states[model.nx:], U[:, picks], p)) if output_fun is not None
-             else np.zeros((0, len(picks))))
         n_keep = int(np.count_nonzero(picks < take))
         rec_xz[:, filled:filled + n_keep], rec_y[:, filled:filled + n_keep] = states[:, :n_keep], Y[:, :n_keep]
         if message is None and check is not None:

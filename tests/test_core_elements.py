@@ -9,6 +9,7 @@ import pytest
 from analysis.simulate import simulate
 from models.components import Ground, MaxwellElement, RigidBody
 from models.core import System, codegen
+from models.core.compiled import MappedStepper
 from models.vehicles.examples import mass_chain
 
 
@@ -77,7 +78,7 @@ def test_without_a_compiler_simulation_maps_the_step_on_the_virtual_machine(monk
     model = mass_chain(2, mass=1.0, k=100.0).flatten().compile(jit=True)
     with pytest.warns(RuntimeWarning, match="no C compiler"):
         stepper = model.stepper(1e-3, 1, 50)
-    assert isinstance(stepper, ca.Function)  # mapaccum over the chunk, not a native loop
+    assert isinstance(stepper, MappedStepper)  # mapaccum over the chunk, not a native loop
     x0 = model.states({"m2.y": 0.01})
     ds = simulate(model, 0.2, 1e-3, x0=x0, chunk=50)
     reference = simulate(mass_chain(2, mass=1.0, k=100.0).flatten().compile(jit=False), 0.2, 1e-3, x0=x0, chunk=50)

@@ -85,8 +85,8 @@ def test_changing_a_tunable_parameter_never_rebuilds():
     step = model.stepper(1e-3, 1, 100)
     builds = model.kernel.build_count
     x0 = model.states({"body.y": 0.01})
-    stiff = np.asarray(step(x0, np.zeros((0, 100)), model.params({"spring.k_y": 4000.0}))[0])
-    soft = np.asarray(step(x0, np.zeros((0, 100)), model.params({"spring.k_y": 1000.0}))[0])
+    stiff, _ = step(x0, np.zeros((0, 100)), model.params({"spring.k_y": 4000.0}))
+    soft, _ = step(x0, np.zeros((0, 100)), model.params({"spring.k_y": 1000.0}))
     assert model.stepper(1e-3, 1, 100) is step
     assert model.kernel.build_count == builds
     assert not np.allclose(stiff, soft)

@@ -1,4 +1,5 @@
 """Compiled numerics: integration accuracy and order, Jacobians, modes, state space."""
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -87,13 +88,56 @@ def test_jit_and_virtual_machine_give_the_same_numbers():
     assert np.allclose(a, b, rtol=1e-13, atol=1e-16)
 
 
+def sampled_oscillator(jit=True):
+    """A mass on a spring, pushed by an input and by a sampled bang-bang command (a
+    discrete state), with its spring force and the command as outputs."""
+    class Pushed(Component):
+        def __init__(self):
+            super().__init__("mass")
+            self.y, self.v = self.state("y", "m", start=0.01), self.state("v", "m/s")
+            self.F = self.input("F", "N")
+            self.command = self.discrete_state("command", "1", start=1.0)
+
+        def equations(self):
+            spring = -1e5 * self.y  # 16 Hz: the command switches within 36 samples
+            return Equations(ode={"y": self.v, "v": (spring + self.F - 5.0 * self.command) / M},
+                             update={"command": ca.if_else(self.y > 0, 1.0, -1.0)},
+                             outputs={"spring": spring, "push": -5.0 * self.command})
+
+    system = System("sampled")
+    system.add(Pushed())
+    return system.flatten().compile(jit=jit)
+
+
+def test_the_step_records_the_outputs_of_its_samples_without_changing_the_states():
+    """The outputs come out of the compiled step at every ``every``-th sample: equal to the
+    output function at the recorded states and held discrete states, on native code and
+    the virtual machine; the states are the same whatever is recorded."""
+    U = np.sin(np.arange(36) * 0.2)[None, :]
+    for model in (sampled_oscillator(jit=True), sampled_oscillator(jit=False)):
+        xz0, p = np.concatenate([model.states(), model.discrete_states()]), model.params()
+        XZ, Y = model.stepper(1e-3, 2, 36)(xz0, U, p, 3)
+        XZ1, Y1 = model.stepper(1e-3, 2, 36)(xz0, U, p, 1)
+        assert np.array_equal(XZ, XZ1) and np.array_equal(Y, Y1[:, ::3])
+        X = np.hstack([xz0[:model.nx, None], XZ[:model.nx, :-1]])  # x at the sample instants
+        Z = XZ[model.nx:]  # the commands held during the samples
+        expected = np.column_stack([np.asarray(model.h(X[:, k], Z[:, k], U[:, k], p)).ravel() for k in range(36)])
+        assert Y.shape == (2, 12) and len(set(Y1[1])) == 2  # the command switched
+        assert np.allclose(Y1, expected, rtol=1e-12, atol=1e-15)
+        inputs = {"mass.F": lambda t: np.sin(np.round(t / 1e-3) * 0.2)}
+        a = simulate(model, 0.036, 1e-3, inputs=inputs, decimate=3, outputs=["mass.spring"])
+        b = simulate(model, 0.036, 1e-3, inputs=inputs, decimate=1)
+        assert np.array_equal(a["mass.y"].values, b["mass.y"].values[::3])
+        assert np.array_equal(a["mass.spring"].values, b["mass.spring"].values[::3])
+
+
 def test_native_stepping_loop_equals_the_mapped_step_for_any_length():
     native, vm = oscillator(jit=True), oscillator(jit=False)
     x0, p = native.states({"m1.y": 0.01}), native.params()
-    mapped = np.asarray(vm.stepper(1e-3, 2, 37)(x0, np.zeros((0, 37)), p))
+    mapped, _ = vm.stepper(1e-3, 2, 37)(x0, np.zeros((0, 37)), p)
     loop = native.stepper(1e-3, 2)
-    assert np.allclose(loop(x0, np.zeros((0, 37)), p), mapped, rtol=1e-13, atol=1e-16)
-    head = loop(x0, np.zeros((0, 10)), p)  # the same function for any number of samples
+    assert np.allclose(loop(x0, np.zeros((0, 37)), p)[0], mapped, rtol=1e-13, atol=1e-16)
+    head, _ = loop(x0, np.zeros((0, 10)), p)  # the same function for any number of samples
     assert np.allclose(head, mapped[:, :10], rtol=1e-13, atol=1e-16)
     with pytest.raises(ValueError, match="expected xz0"):
         loop(x0[:-1], np.zeros((0, 10)), p)

@@ -8,9 +8,9 @@ instead of compiling.  Without a C compiler the Function runs on CasADi's virtua
 machine, and a warning says so once.
 
 A time step compiles with its own driver loop (:func:`jit_stepper`): the step is applied
-n times in C, each result written straight into its column of the output, so a chunk of
-any length costs one call and no copies.  ``-fno-semantic-interposition`` lets the
-compiler inline CasADi's small helpers (casadi_sq, casadi_fmax) that are global symbols;
+n times in C, each state and every ``every``-th sample's outputs written straight into
+their columns of the results, so a chunk of any length costs one call and no copies.
+``-fno-semantic-interposition`` lets the compiler inline CasADi's small helpers (casadi_sq, casadi_fmax) that are global symbols;
 reassociation lets it vectorise and fuse the long sums of the rhs (results change at the
 level of rounding; the same build gives the same numbers).
 """
@@ -88,10 +88,10 @@ class _NativeLibrary:
     def name(self) -> str:
         return self._name
 
-    def _entry(self, suffix: str, n_pointers: int):
+    def _entry(self, suffix: str, n_pointers: int, n_counts: int = 1):
         entry = getattr(self._lib, f"{self._name}_{suffix}")
         entry.restype = ctypes.c_int
-        entry.argtypes = [ctypes.c_void_p] * n_pointers + [ctypes.c_longlong] + [ctypes.c_void_p] * 2
+        entry.argtypes = [ctypes.c_void_p] * n_pointers + [ctypes.c_longlong] * n_counts + [ctypes.c_void_p] * 2
         return entry
 
 
@@ -193,9 +193,11 @@ def jit(fun: ca.Function):
 
 
 _DRIVER = """
-/* railstab: the step applied n times, column k of XZ = step(column k-1, U[:, k], p) */
+/* railstab: the step applied n times, column k of XZ = step(column k-1, U[:, k], p); the
+   outputs at sample k into column k / every of Y when k is a multiple of every */
 CASADI_SYMBOL_EXPORT int {name}_run(const casadi_real* xz0, const casadi_real* U, const casadi_real* p,
-                                    casadi_real* XZ, casadi_int n, casadi_int* iw, casadi_real* w) {{
+                                    casadi_real* XZ, casadi_real* Y, casadi_int n, casadi_int every,
+                                    casadi_int* iw, casadi_real* w) {{
   const casadi_real* arg[{n_arg}];
   casadi_real* res[{n_res}];
   const casadi_real* previous = xz0;
@@ -203,6 +205,7 @@ CASADI_SYMBOL_EXPORT int {name}_run(const casadi_real* xz0, const casadi_real* U
   for (k = 0; k < n; ++k) {{
     arg[0] = previous; arg[1] = U + k * {nu}; arg[2] = p;
     res[0] = XZ + k * {nxz};
+    res[1] = ({ny} && k % every == 0) ? Y + (k / every) * {ny} : 0;
     if ({name}(arg, res, iw, w, 0)) return 1;
     previous = res[0];
   }}
@@ -212,31 +215,35 @@ CASADI_SYMBOL_EXPORT int {name}_run(const casadi_real* xz0, const casadi_real* U
 
 
 class NativeStepper(_NativeLibrary):
-    """A step Function (xz, u, p) -> xz_next compiled with a C loop over samples:
-    ``stepper(xz0, U, p)`` returns XZ, column k the state after sample k, for U of any
-    number of columns (inputs held over each sample)."""
+    """A step Function (xz, u, p) -> (xz_next, y) compiled with a C loop over samples:
+    ``stepper(xz0, U, p, every)`` returns (XZ, Y) for U of any number n of columns (inputs
+    held over each sample): column k of XZ the state after sample k, column j of Y the
+    outputs at sample j * every (the same states for any ``every``)."""
 
     def __init__(self, step: ca.Function, lib_path: Path):
         super().__init__(step, lib_path)
-        self._run = self._entry("run", 4)
+        self._run = self._entry("run", 5, n_counts=2)
         self.nxz, self.nu, self.np = (step.size1_in(i) for i in range(3))
+        self.ny = step.size1_out(1)
 
-    def __call__(self, xz0, U, p) -> np.ndarray:
+    def __call__(self, xz0, U, p, every: int = 1) -> tuple[np.ndarray, np.ndarray]:
         xz0 = np.ascontiguousarray(xz0, dtype=np.float64).ravel()
         p = np.ascontiguousarray(p, dtype=np.float64).ravel()
         U = np.asfortranarray(U, dtype=np.float64)
-        if xz0.size != self.nxz or p.size != self.np or U.ndim != 2 or U.shape[0] != self.nu:
-            raise ValueError(f"{self._name}: expected xz0 of {self.nxz}, U of {self.nu} rows, p of {self.np}; "
-                             f"got {xz0.size}, {U.shape}, {p.size}")
+        if xz0.size != self.nxz or p.size != self.np or U.ndim != 2 or U.shape[0] != self.nu or every < 1:
+            raise ValueError(f"{self._name}: expected xz0 of {self.nxz}, U of {self.nu} rows, p of {self.np}, "
+                             f"every >= 1; got {xz0.size}, {U.shape}, {p.size}, {every}")
         n = U.shape[1]
         XZ = np.empty((self.nxz, n), order="F")
-        if self._run(xz0.ctypes.data, U.ctypes.data, p.ctypes.data, XZ.ctypes.data, n,
+        Y = np.empty((self.ny, -(-n // every)), order="F")
+        if self._run(xz0.ctypes.data, U.ctypes.data, p.ctypes.data, XZ.ctypes.data, Y.ctypes.data, n, int(every),
                      self._iw.ctypes.data, self._w.ctypes.data):
             raise RuntimeError(f"{self._name}: evaluation failed")
-        return XZ
+        return XZ, Y
 
 
 def jit_stepper(step: ca.Function) -> NativeStepper:
-    """``step`` (xz, u, p) -> xz_next with its C driver loop, compiled and cached (the
+    """``step`` (xz, u, p) -> (xz_next, y) with its C driver loop, compiled and cached (the
     caller checks for a C compiler first)."""
-    return NativeStepper(step, _compiled(step, _DRIVER, nu=step.size1_in(1), nxz=step.size1_in(0)))
+    return NativeStepper(step, _compiled(step, _DRIVER, nu=step.size1_in(1), nxz=step.size1_in(0),
+                                         ny=step.size1_out(1)))

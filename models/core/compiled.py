@@ -170,27 +170,28 @@ class CompiledModel:
         return max(int(substeps), math.ceil(Ts / h - 1e-9))
 
     def stepper(self, Ts: float, substeps: int = 1, chunk: int = 1, min_speed: float | None = None):
-        """Compiled advance over sample periods: (xz0, U, p) -> XZ, U of shape (nu, n)
-        (inputs held over each sample), XZ the continuous states after each sample above
-        the discrete states held during it.  With ``jit``: native code with a C loop over
-        the samples, any n; on the virtual machine: the step mapped (``mapaccum``) over
-        n = ``chunk`` samples.  Sub-steps: :meth:`substeps`."""
+        """Compiled advance over sample periods: ``stepper(xz0, U, p, every=1) -> (XZ, Y)``,
+        U of shape (nu, n) (inputs held over each sample), XZ the continuous states after
+        each sample above the discrete states held during it, Y all outputs at every
+        ``every``-th sample instant, computed inside the step from what they share with its
+        first stage (one Function whatever is recorded: the states never depend on it).
+        With ``jit``: native code with a C loop over the samples, any n; on the virtual
+        machine: the step mapped (``mapaccum``) over n = ``chunk`` samples.  Sub-steps:
+        :meth:`substeps`."""
         substeps = self.substeps(Ts, substeps, min_speed)
         native = self.native
         key = ("step", float(Ts), int(substeps)) + (() if native else (int(chunk),))
         functions = self.kernel.functions
         if key not in functions:
             step = sampled_step(self.f, self.g, self.nx, self.nz, self.nu, self.np, Ts, substeps,
-                                name=f"{_cname(self.name)}_step")
+                                name=f"{_cname(self.name)}_step", outputs=self.h)
             if native:
                 self.kernel.build_count += 1
                 functions[key] = codegen.jit_stepper(step)
             else:
                 if self.jit:
                     codegen.warn_no_compiler()
-                xz, U, p = ca.MX.sym("xz", self.nx + self.nz), ca.MX.sym("U", self.nu, chunk), ca.MX.sym("p", self.np)
-                XZ = step(xz, U, p) if chunk == 1 else step.mapaccum("accumulate", chunk)(xz, U, ca.repmat(p, 1, chunk))
-                functions[key] = ca.Function(f"{_cname(self.name)}_chunk{chunk}", [xz, U, p], [XZ], ["xz", "U", "p"], ["XZ"])
+                functions[key] = MappedStepper(step, chunk)
         return functions[key]
 
     def output_map(self, n: int, names: tuple[str, ...] | None = None) -> ca.Function:
@@ -224,3 +225,18 @@ class CompiledModel:
 
 def _cname(name: str) -> str:
     return "".join(c if c.isalnum() else "_" for c in name)
+
+
+class MappedStepper:
+    """The step mapped over ``chunk`` samples on the virtual machine (``mapaccum``), called
+    like :class:`codegen.NativeStepper`: (xz0, U, p, every) -> (XZ, Y every-th column)."""
+
+    def __init__(self, step: ca.Function, chunk: int):
+        xz, U, p = ca.MX.sym("xz", step.size1_in(0)), ca.MX.sym("U", step.size1_in(1), chunk), ca.MX.sym("p", step.size1_in(2))
+        mapped = step if chunk == 1 else step.mapaccum("accumulate", chunk)
+        self.function = ca.Function(f"{step.name()}_chunk{chunk}", [xz, U, p],
+                                    list(mapped(xz, U, ca.repmat(p, 1, chunk))), ["xz", "U", "p"], ["XZ", "Y"])
+
+    def __call__(self, xz0, U, p, every: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        XZ, Y = self.function(xz0, U, p)
+        return np.asarray(XZ), np.asarray(Y)[:, ::every]

@@ -8,8 +8,8 @@ updated first, at the sample instant, and held (zero-order hold) with the inputs
     z_k+  = g(x_k, z_k, u_k, p)
     x_k+1 = RK4^n(x_k; z_k+, u_k, p, h = Ts / n)
 
-The outputs y_k = h(x_k, z_k+, u_k, p) are evaluated afterwards, on the recorded
-samples only (:meth:`CompiledModel.output_map`).
+and, in the same Function (its expressions shared with the first RK4 stage), the
+outputs y_k = h(x_k, z_k+, u_k, p) of the recorded samples.
 """
 from __future__ import annotations
 
@@ -26,11 +26,13 @@ def rk4(f: ca.Function, x, args: list, h) -> ca.SX:
 
 
 def sampled_step(f: ca.Function, g: ca.Function, nx: int, nz: int, nu: int, np_: int,
-                 Ts: float, n: int, name: str = "sample_step") -> ca.Function:
-    """The step over one sample period as a Function (xz, u, p) -> xz_next.
+                 Ts: float, n: int, name: str = "sample_step", outputs: ca.Function | None = None) -> ca.Function:
+    """The step over one sample period as a Function (xz, u, p) -> (xz_next, y).
 
     ``xz`` stacks continuous and discrete states so that ``mapaccum`` can carry both; the
-    discrete part of ``xz_next`` is the one in force during the sample just taken.
+    discrete part of ``xz_next`` is the one in force during the sample just taken.  ``y``:
+    ``outputs(x, z+, u, p)`` at the sample instant (empty without ``outputs``); computed
+    with the step, they cost only what the step does not already evaluate.
     """
     if Ts <= 0 or n < 1:
         raise ValueError(f"sample period must be > 0 and sub-steps >= 1, got Ts={Ts}, n={n}")
@@ -43,5 +45,6 @@ def sampled_step(f: ca.Function, g: ca.Function, nx: int, nz: int, nu: int, np_:
     x_next = x
     for _ in range(n):
         x_next = rk4(f, x_next, [z_next, u, p], h)
-    return ca.Function(name, [xz, u, p], [ca.vertcat(x_next, z_next)],
-                       ["xz", "u", "p"], ["xz_next"], {"cse": True})
+    y = outputs(x, z_next, u, p) if outputs is not None else ca.SX(0, 1)
+    return ca.Function(name, [xz, u, p], [ca.vertcat(x_next, z_next), y],
+                       ["xz", "u", "p"], ["xz_next", "y"], {"cse": True})
