@@ -417,7 +417,7 @@ def run_on_track(model: CompiledModel, track, speed: float | SpeedProfile, lengt
 
 def _stacked(ds: xr.Dataset, names: list[str], dim: str, **attrs) -> xr.Variable:
     """The variables ``names`` of a run as one (time, dim) array."""
-    return xr.Variable(("time", dim), np.vstack([ds[n].values for n in names]).T, attrs)
+    return xr.Variable(("time", dim), np.vstack([ds.variables[n].values for n in names]).T, attrs)
 
 
 def vehicle_quantities(model: CompiledModel, ds: xr.Dataset, profile: SpeedProfile) -> xr.Dataset:

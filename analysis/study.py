@@ -45,48 +45,62 @@ PAPER_CRITICAL_SPEED = {("full-on", 0.0, 100): 250, ("full-on", 0.0, 150): 270, 
 
 @dataclass(frozen=True)
 class StudyPlan:
-    """What to run: the paper's grid, or ``quick``: 100, 150 and 300 %, tau = 0, 1000 m runs."""
+    """What to run: the paper's grid, or ``quick``: 100, 150 and 300 %, tau = 0, 1000 m runs
+    on one track.  ``seeds``: the synthetic tracks of the track runs; the tables give the
+    mean improvement and its range over them (runs near the critical speed are chaotic:
+    one track's percentages move by several points with any round-off)."""
 
     levels: tuple = LEVELS
     taus: tuple = TAUS
     length_m: float = 3000.0
     speed_kmh: float = 220.0
-    seed: int = 1
+    seeds: tuple = (1, 2, 3, 4, 5)
     track_level: str = "erri-low"  # good track: the paper's 220 km/h test line (see analysis/commands/run.py)
     fidelity: str = "lateral"
 
     @classmethod
     def quick(cls, fidelity: str = "lateral") -> "StudyPlan":
-        return cls(levels=(100, 150, 300), taus=(0.0,), length_m=1000.0, fidelity=fidelity)
+        return cls(levels=(100, 150, 300), taus=(0.0,), length_m=1000.0, seeds=(1,), fidelity=fidelity)
 
     def cases(self) -> list[dict]:
         common = {"strategy": list(STRATEGIES), "force_level_pct": list(self.levels), "tau_ms": list(self.taus),
                   "fidelity": self.fidelity}
         track = sweep.grid(kind="track", contact=list(CONTACTS), speed_kmh=self.speed_kmh, length_m=self.length_m,
-                           seed=self.seed, track_level=self.track_level, **common)
+                           seed=list(self.seeds), track_level=self.track_level, **common)
         critical = sweep.grid(kind="critical", contact="worn-0.40", **common)
         # Full-on never switches: its lag does not act, one time constant suffices
         return [c for c in track + critical if not (c["strategy"] == "full-on" and c["tau_ms"] > 0)]
 
 
-def _lookup(frame: pd.DataFrame, contact: str, strategy: str, level: float, tau: float, column: str) -> float:
-    rows = frame[(frame.contact == contact) & (frame.strategy == strategy) & (frame.force_level_pct == level)
-                 & (frame.tau_ms == (0.0 if strategy == "full-on" else tau)) & (frame.status == "ok")]
-    return float(rows[column].iloc[0]) if len(rows) else float("nan")
+def _by_seed(tracks: pd.DataFrame, contact: str, strategy: str, level: float, tau: float, column: str) -> pd.Series:
+    """``column`` of the successful track runs of one configuration, indexed by seed."""
+    rows = tracks[(tracks.contact == contact) & (tracks.strategy == strategy) & (tracks.force_level_pct == level)
+                  & (tracks.tau_ms == (0.0 if strategy == "full-on" else tau)) & (tracks.status == "ok")]
+    return rows.set_index("seed")[column].astype(float)
 
 
 def improvement_tables(frame: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """Tables 3-5: our improvements (%) of max moving r.m.s. of H and body acceleration
-    beside the paper's, tau = 0."""
+    beside the paper's, tau = 0.  Over several seeds (tracks): the improvement on each
+    track, 100 (ref - cand) / ref, then its mean ("ours") and its range ("min", "max"), over
+    the seeds on which both runs succeeded (none: NaN)."""
     tracks = frame[frame.kind == "track"]
+    several = tracks.seed.nunique() > 1
     out = {}
     for name, (contact, rows) in PAPER_TABLES.items():
         lines = []
-        for (cand, lc), (ref, lr), (paper_h, paper_a) in rows:
-            ours = [improvement(_lookup(tracks, contact, ref, lr, 0.0, q), _lookup(tracks, contact, cand, lc, 0.0, q))
-                    for q in ("max_rms_H_kN", "max_rms_body_acc")]
-            lines.append({"comparison": f"{cand.capitalize()} ({lc} %) to {ref.capitalize()} ({lr} %)",
-                          "H ours %": ours[0], "H paper %": paper_h, "acc ours %": ours[1], "acc paper %": paper_a})
+        for (cand, lc), (ref, lr), paper in rows:
+            line = {"comparison": f"{cand.capitalize()} ({lc} %) to {ref.capitalize()} ({lr} %)"}
+            for tag, column, published in zip(("H", "acc"), ("max_rms_H_kN", "max_rms_body_acc"), paper):
+                reference, candidate = (_by_seed(tracks, contact, s, level, 0.0, column)
+                                        for s, level in ((ref, lr), (cand, lc)))
+                reference, candidate = reference.align(candidate, join="inner")  # seeds with both runs
+                per_seed = np.atleast_1d(improvement(reference, candidate)) if len(reference) else np.full(1, np.nan)
+                line[f"{tag} ours %"] = float(np.mean(per_seed))
+                if several:
+                    line[f"{tag} min %"], line[f"{tag} max %"] = float(np.min(per_seed)), float(np.max(per_seed))
+                line[f"{tag} paper %"] = published
+            lines.append(line)
         out[name] = pd.DataFrame(lines)
     return out
 
@@ -106,14 +120,35 @@ def critical_speed_table(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def best_levels(frame: pd.DataFrame) -> pd.DataFrame:
-    """Force level with the smallest max moving r.m.s. of H per contact, strategy and tau."""
-    tracks = frame[(frame.kind == "track") & (frame.status == "ok")]
+    """Force level with the smallest max moving r.m.s. of H (mean over the seeds) per
+    contact, strategy and tau."""
+    means = mean_over_seeds(frame)
     rows = []
-    for (contact, strategy, tau), group in tracks.groupby(["contact", "strategy", "tau_ms"]):
+    for (contact, strategy, tau), group in means.groupby(["contact", "strategy", "tau_ms"]):
         best = group.loc[group.max_rms_H_kN.idxmin()]
         rows.append({"contact": contact, "strategy": strategy, "tau_ms": tau,
                      "best_level_pct": int(best.force_level_pct), "max_rms_H_kN": float(best.max_rms_H_kN)})
     return pd.DataFrame(rows)
+
+
+def mean_over_seeds(frame: pd.DataFrame) -> pd.DataFrame:
+    """The successful track runs' max moving r.m.s. values, averaged over the seeds, one
+    row per contact, strategy, tau and force level."""
+    tracks = frame[(frame.kind == "track") & (frame.status == "ok")]
+    keys = ["contact", "strategy", "tau_ms", "force_level_pct"]
+    return tracks.groupby(keys, as_index=False)[["max_rms_H_kN", "max_rms_body_acc"]].mean()
+
+
+def with_ranges(table: pd.DataFrame, digits: int = 1) -> pd.DataFrame:
+    """An improvement table for reading: over several seeds, each mean with its range,
+    "mean (min to max)", in one column."""
+    out = table.copy()
+    for tag in ("H", "acc"):
+        if f"{tag} min %" in out:
+            out[f"{tag} ours %"] = [f"{m:.{digits}f} ({lo:.{digits}f} to {hi:.{digits}f})"
+                                    for m, lo, hi in zip(out[f"{tag} ours %"], out[f"{tag} min %"], out[f"{tag} max %"])]
+            out = out.drop(columns=[f"{tag} min %", f"{tag} max %"])
+    return out
 
 
 def markdown_table(frame: pd.DataFrame, digits: int = 1) -> str:
@@ -134,11 +169,11 @@ def write_report(frame: pd.DataFrame, out: Path, plan: StudyPlan, figures: list[
     """The reproduction report: our numbers beside the paper's, with the run settings."""
     tables = improvement_tables(frame)
     parts = ["# railstab: reproduction of the paper's study", "",
-             f"Track: synthesised {plan.track_level} (seed {plan.seed}), {plan.length_m:g} m at "
+             f"Track: synthesised {plan.track_level} (seeds {', '.join(map(str, plan.seeds))}), {plan.length_m:g} m at "
              f"{plan.speed_kmh:g} km/h; {plan.fidelity} model; moving r.m.s. over 100 m of the EN 14363-filtered "
              "signals (H: f0 +- 2 Hz, body: 0.4-10 Hz). Improvements: 100 (reference - candidate) / reference.", ""]
     for name, table in tables.items():
-        parts += [f"## {name} (tau = 0, {PAPER_TABLES[name][0]})", "", markdown_table(table), ""]
+        parts += [f"## {name} (tau = 0, {PAPER_TABLES[name][0]})", "", markdown_table(with_ranges(table)), ""]
     parts += ["## Best force level (smallest max r.m.s. of H)", "", markdown_table(best_levels(frame), 2), "",
               "## Critical speed on worn-0.40 (Fig. 13)", "", markdown_table(critical_speed_table(frame)), ""]
     failed = frame[frame.status != "ok"]
@@ -171,7 +206,7 @@ def figures(frame: pd.DataFrame, out: Path, plan: StudyPlan) -> list[str]:
 
     save(plots.plot_conicity(list(CONTACTS)), "fig03_conicity")
     save(plots.plot_fv_curves(levels=(1.0, 3.0)), "fig05_fv_curves")
-    track = synthesized_track(plan.track_level, min(plan.length_m, 1000.0), plan.seed)
+    track = synthesized_track(plan.track_level, min(plan.length_m, 1000.0), plan.seeds[0])
     runs = {}
     for strategy in STRATEGIES:
         model = locomotive(plan.fidelity, contact="worn-0.40", strategy=strategy)
@@ -180,7 +215,7 @@ def figures(frame: pd.DataFrame, out: Path, plan: StudyPlan) -> list[str]:
     save(plots.plot_damper_control(runs["tracking"][0]), "fig07_tracking")
     save(plots.plot_damper_control(runs["accelerating"][0]), "fig07_accelerating")
     save(plots.plot_body_acceleration({k: runs[k] for k in ("full-on", "tracking")}), "fig08_body_acceleration")
-    tracks = frame[(frame.kind == "track") & (frame.status == "ok")]
+    tracks = mean_over_seeds(frame)
     for number, contact in zip((9, 10, 11), CONTACTS):
         for quantity, tag in (("max_rms_H_kN", "H"), ("max_rms_body_acc", "acc")):
             save(plots.plot_moving_rms_vs_level(tracks[tracks.contact == contact], quantity),

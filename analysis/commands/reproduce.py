@@ -15,6 +15,8 @@ def register(sub) -> None:
     parser.add_argument("--fidelity", default="lateral", choices=("lateral", "full"), help="vehicle model (default lateral)")
     parser.add_argument("--track", default="erri-low", choices=("erri-low", "erri-high"),
                         help="synthetic track of the runs (default erri-low, a good line)")
+    parser.add_argument("--seeds", type=int, nargs="+", metavar="SEED",
+                        help="track seeds (default 1-5, --quick 1); the tables give the mean improvement and its range")
     parser.add_argument("--json", action="store_true", help="print the tables as JSON")
     parser.set_defaults(func=run)
 
@@ -25,7 +27,7 @@ def run(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     plan = study.StudyPlan.quick(args.fidelity) if args.quick else study.StudyPlan(fidelity=args.fidelity)
-    plan = dataclasses.replace(plan, track_level=args.track)
+    plan = dataclasses.replace(plan, track_level=args.track, seeds=tuple(args.seeds or plan.seeds))
     result = study.run(plan, out, scheduler=args.scheduler, max_workers=args.workers)
     if args.json:
         print(json.dumps({k: v.to_dict(orient="records") for k, v in result["tables"].items()}, default=float))

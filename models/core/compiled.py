@@ -8,7 +8,6 @@ numeric argument, never a rebuild or a recompilation.
 """
 from __future__ import annotations
 
-import hashlib
 import math
 from collections.abc import Mapping
 from functools import cached_property
@@ -25,7 +24,7 @@ ARGS = ["x", "z", "u", "p"]
 
 
 class Kernel:
-    """The CasADi Functions of one model structure, with the steppers and output maps
+    """The CasADi Functions of one model structure, with the steppers and Jacobians
     compiled from them (``functions``, keyed by what they were built for)."""
 
     def __init__(self, flat: FlatModel):
@@ -192,25 +191,6 @@ class CompiledModel:
                 if self.jit:
                     codegen.warn_no_compiler()
                 functions[key] = MappedStepper(step, chunk)
-        return functions[key]
-
-    def output_map(self, n: int, names: tuple[str, ...] | None = None) -> ca.Function:
-        """Outputs (all, or the ``names`` in that order) at ``n`` samples at once:
-        (X, Z, U, p) -> Y, columns per sample.  Native: one compiled function for any n."""
-        rows = tuple(range(self.ny)) if names is None else tuple(self.index("y", k) for k in names)
-        key = ("outputs", rows) if self.native else ("outputs", int(n), rows)
-        functions = self.kernel.functions
-        if key not in functions:
-            fx = self.flat
-            tag = "" if names is None else "_" + hashlib.sha1(repr(rows).encode()).hexdigest()[:8]
-            h = ca.Function(f"{_cname(self.name)}_outputs{tag}", [fx.x, fx.z, fx.u, fx.p], [fx.y[list(rows)]])
-            if self.native:
-                functions[key] = self._native(h)
-            else:
-                X, Z, U = ca.MX.sym("X", self.nx, n), ca.MX.sym("Z", self.nz, n), ca.MX.sym("U", self.nu, n)
-                p = ca.MX.sym("p", self.np)
-                Y = h.map(n)(X, Z, U, ca.repmat(p, 1, n))
-                functions[key] = ca.Function(f"{_cname(self.name)}_outputs{n}{tag}", [X, Z, U, p], [Y])
         return functions[key]
 
     @property
