@@ -58,6 +58,11 @@ class StudyPlan:
     track_level: str = "erri-low"  # good track: the paper's 220 km/h test line (see analysis/commands/run.py)
     fidelity: str = "lateral"
 
+    def __post_init__(self):
+        seeds = list(self.seeds)
+        if not seeds or len(set(seeds)) != len(seeds) or not all(isinstance(k, int) and k >= 0 for k in seeds):
+            raise ValueError(f"seeds must be distinct non-negative integers, got {self.seeds!r}")
+
     @classmethod
     def quick(cls, fidelity: str = "lateral") -> "StudyPlan":
         return cls(levels=(100, 150, 300), taus=(0.0,), length_m=1000.0, seeds=(1,), fidelity=fidelity)

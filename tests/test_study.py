@@ -90,3 +90,9 @@ def test_the_plan_runs_each_track_case_once_per_seed_and_each_ramp_down_once():
     track_one, track_three = ([c for c in cases if c["kind"] == "track"] for cases in (one, three))
     assert len(track_three) == 3 * len(track_one) and {c["seed"] for c in track_three} == {1, 2, 3}
     assert [c for c in three if c["kind"] == "critical"] == [c for c in one if c["kind"] == "critical"]
+
+
+@pytest.mark.parametrize("seeds", [(), (1, 1), (-1,), (1.5,)])
+def test_the_plan_refuses_seeds_that_are_not_distinct_non_negative_integers(seeds):
+    with pytest.raises(ValueError, match="seeds must be distinct non-negative integers"):
+        StudyPlan(seeds=seeds)
