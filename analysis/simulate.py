@@ -85,8 +85,9 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
 
     Samples k = 0..N-1 at t_k = k Ts (N = round(t_end / Ts)); recorded: the states at
     t_k (discrete states: those held during sample k) and the outputs at t_k (computed by
-    the compiled step itself), every ``decimate``-th sample; neither ``decimate`` nor
-    ``outputs`` changes the trajectory.  ``check(t, XZ, Y)`` (recorded samples) may return a message
+    the compiled step itself), every ``decimate``-th sample; ``outputs`` never changes
+    the trajectory, nor does ``decimate`` unless the sub-steps follow a speed profile
+    (its chunks, rounded to a multiple of ``decimate``, then start elsewhere).  ``check(t, XZ, Y)`` (recorded samples) may return a message
     to stop the run (e.g. derailment), or (message, index of the failing sample) to keep
     the run only up to that sample.  ``chunk`` is rounded to a multiple of ``decimate``.
     ``outputs``: the names of the outputs to record (default all).  ``min_speed`` (m/s):

@@ -60,7 +60,8 @@ class StudyPlan:
 
     def __post_init__(self):
         seeds = list(self.seeds)
-        if not seeds or len(set(seeds)) != len(seeds) or not all(isinstance(k, int) and k >= 0 for k in seeds):
+        integers = all(isinstance(k, (int, np.integer)) and not isinstance(k, bool) and k >= 0 for k in seeds)
+        if not seeds or len(set(seeds)) != len(seeds) or not integers:
             raise ValueError(f"seeds must be distinct non-negative integers, got {self.seeds!r}")
 
     @classmethod
@@ -88,7 +89,7 @@ def improvement_tables(frame: pd.DataFrame) -> dict[str, pd.DataFrame]:
     """Tables 3-5: our improvements (%) of max moving r.m.s. of H and body acceleration
     beside the paper's, tau = 0.  Over several seeds (tracks): the improvement on each
     track, 100 (ref - cand) / ref, then its mean ("ours") and its range ("min", "max"), over
-    the seeds on which both runs succeeded (none: NaN)."""
+    the seeds on which both runs succeeded ("tracks"; none: NaN)."""
     tracks = frame[frame.kind == "track"]
     several = tracks.seed.nunique() > 1
     out = {}
@@ -105,8 +106,11 @@ def improvement_tables(frame: pd.DataFrame) -> dict[str, pd.DataFrame]:
                 if several:
                     line[f"{tag} min %"], line[f"{tag} max %"] = float(np.min(per_seed)), float(np.max(per_seed))
                 line[f"{tag} paper %"] = published
+            if several:
+                line["tracks"] = len(reference)
             lines.append(line)
         out[name] = pd.DataFrame(lines)
+        out[name].attrs["tracks"] = int(tracks.seed.nunique())
     return out
 
 
@@ -125,9 +129,9 @@ def critical_speed_table(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def best_levels(frame: pd.DataFrame) -> pd.DataFrame:
-    """Force level with the smallest max moving r.m.s. of H (mean over the seeds) per
+    """Force level with the smallest max moving r.m.s. of H (:func:`mean_over_seeds`) per
     contact, strategy and tau."""
-    means = mean_over_seeds(frame)
+    means = mean_over_seeds(frame).dropna(subset=["max_rms_H_kN"])
     rows = []
     for (contact, strategy, tau), group in means.groupby(["contact", "strategy", "tau_ms"]):
         best = group.loc[group.max_rms_H_kN.idxmin()]
@@ -137,23 +141,36 @@ def best_levels(frame: pd.DataFrame) -> pd.DataFrame:
 
 
 def mean_over_seeds(frame: pd.DataFrame) -> pd.DataFrame:
-    """The successful track runs' max moving r.m.s. values, averaged over the seeds, one
-    row per contact, strategy, tau and force level."""
-    tracks = frame[(frame.kind == "track") & (frame.status == "ok")]
-    keys = ["contact", "strategy", "tau_ms", "force_level_pct"]
-    return tracks.groupby(keys, as_index=False)[["max_rms_H_kN", "max_rms_body_acc"]].mean()
+    """The track runs' max moving r.m.s. values averaged over the seeds, one row per
+    contact, strategy, tau and force level.  A line (contact, strategy, tau) is averaged
+    over the tracks on which every one of its force levels ran: a failed run leaves its
+    track out of the whole line, so that the levels are compared on the same tracks (no
+    such track: NaN)."""
+    tracks = frame[frame.kind == "track"]
+    quantities = ["max_rms_H_kN", "max_rms_body_acc"]
+    rows = []
+    for (contact, strategy, tau), line in tracks.groupby(["contact", "strategy", "tau_ms"]):
+        failed = set(line.seed[line.status != "ok"])
+        common = line[(line.status == "ok") & ~line.seed.isin(failed)]
+        for level in sorted(line.force_level_pct.unique()):
+            runs = common[common.force_level_pct == level]
+            rows.append({"contact": contact, "strategy": strategy, "tau_ms": tau, "force_level_pct": level,
+                         **{q: runs[q].astype(float).mean() if len(runs) else np.nan for q in quantities}})
+    return pd.DataFrame(rows, columns=["contact", "strategy", "tau_ms", "force_level_pct", *quantities])
 
 
 def with_ranges(table: pd.DataFrame, digits: int = 1) -> pd.DataFrame:
     """An improvement table for reading: over several seeds, each mean with its range,
-    "mean (min to max)", in one column."""
-    out = table.copy()
+    "mean (min to max)", in one column, and "k of n tracks" where some runs failed."""
+    if "tracks" not in table:
+        return table
+    out, everywhere = table.copy(), table.attrs.get("tracks", table["tracks"].max())
     for tag in ("H", "acc"):
-        if f"{tag} min %" in out:
-            out[f"{tag} ours %"] = [f"{m:.{digits}f} ({lo:.{digits}f} to {hi:.{digits}f})"
-                                    for m, lo, hi in zip(out[f"{tag} ours %"], out[f"{tag} min %"], out[f"{tag} max %"])]
-            out = out.drop(columns=[f"{tag} min %", f"{tag} max %"])
-    return out
+        out[f"{tag} ours %"] = [f"{m:.{digits}f} ({lo:.{digits}f} to {hi:.{digits}f}"
+                                + (f"; {k} of {everywhere} tracks)" if k < everywhere else ")")
+                                for m, lo, hi, k in zip(out[f"{tag} ours %"], out[f"{tag} min %"], out[f"{tag} max %"],
+                                                        out["tracks"])]
+    return out.drop(columns=["H min %", "H max %", "acc min %", "acc max %", "tracks"])
 
 
 def markdown_table(frame: pd.DataFrame, digits: int = 1) -> str:
@@ -183,7 +200,7 @@ def write_report(frame: pd.DataFrame, out: Path, plan: StudyPlan, figures: list[
               "## Critical speed on worn-0.40 (Fig. 13)", "", markdown_table(critical_speed_table(frame)), ""]
     failed = frame[frame.status != "ok"]
     if len(failed):
-        parts += ["## Failed cases", "", markdown_table(failed[["kind", "contact", "strategy", "force_level_pct",
+        parts += ["## Failed cases", "", markdown_table(failed[["kind", "contact", "strategy", "force_level_pct", "seed",
                                                                 "tau_ms", "error"]]), ""]
     parts += ["## Figures", ""] + [f"![{Path(f).stem}]({Path(f).name})" for f in figures]
     path = out / "report.md"

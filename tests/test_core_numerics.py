@@ -124,9 +124,11 @@ def test_the_step_records_the_outputs_of_its_samples_without_changing_the_states
         expected = np.column_stack([np.asarray(model.h(X[:, k], Z[:, k], U[:, k], p)).ravel() for k in range(36)])
         assert Y.shape == (2, 12) and len(set(Y1[1])) == 2  # the command switched
         assert np.allclose(Y1, expected, rtol=1e-12, atol=1e-15)
+        # 41 samples in chunks of 6 (7 rounded to a multiple of 3; the last one padded) against chunks of 7
         inputs = {"mass.F": lambda t: np.sin(np.round(t / 1e-3) * 0.2)}
-        a = simulate(model, 0.036, 1e-3, inputs=inputs, decimate=3, outputs=["mass.spring"])
-        b = simulate(model, 0.036, 1e-3, inputs=inputs, decimate=1)
+        a = simulate(model, 0.041, 1e-3, inputs=inputs, decimate=3, chunk=7, outputs=["mass.spring"])
+        b = simulate(model, 0.041, 1e-3, inputs=inputs, decimate=1, chunk=7)
+        assert a.time.size == 14 and np.array_equal(a.time.values, b.time.values[::3])
         assert np.array_equal(a["mass.y"].values, b["mass.y"].values[::3])
         assert np.array_equal(a["mass.spring"].values, b["mass.spring"].values[::3])
 

@@ -429,3 +429,17 @@ def test_centred_wheelset_rolls_on_the_table_radius(contact):
     model = locomotive(contact=contact, jit=False)
     xdot = model.rhs(u=model.inputs({"motion.V": 220 / 3.6}))
     assert np.abs(xdot[[model.index("x", f"{w}.pitch_dot") for w in WHEELSETS]]).max() < 1e-9
+
+
+def test_the_semi_active_laws_remove_the_small_stable_oscillations_of_the_passive_damper():
+    """Paper 3.2: with passive (Full-on) dampers small stable wheelset oscillations remain
+    below the critical speed (160-250 km/h there), and both S/A algorithms remove them.
+    worn-0.40 on ideal track after a 0.1 mm pulse, 160 km/h: Full-on keeps a limit cycle of
+    about 1.3 mm, Tracking none, Accelerating a smaller one (`railstab findings`)."""
+    from analysis.commands.findings import limit_cycle_amplitude
+
+    amplitude = {s: limit_cycle_amplitude(locomotive(contact="worn-0.40", strategy=s), 160 / 3.6, 1e-4)
+                 for s in ("full-on", "tracking", "accelerating")}
+    assert amplitude["full-on"] > 0.8e-3
+    assert amplitude["tracking"] < 0.05e-3
+    assert amplitude["accelerating"] < 0.6 * amplitude["full-on"]

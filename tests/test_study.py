@@ -4,7 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.study import CONTACTS, PAPER_TABLES, StudyPlan, best_levels, improvement_tables, with_ranges
+from analysis.study import (CONTACTS, PAPER_TABLES, StudyPlan, best_levels, improvement_tables, mean_over_seeds,
+                            with_ranges)
 
 LEVELS = (100, 150, 300)
 
@@ -52,11 +53,16 @@ def test_several_seeds_give_the_mean_improvement_and_its_range():
     assert row["H ours %"] == pytest.approx(100 * (10.0 - 9.0) / 10.0)
     assert row["H min %"] == pytest.approx(row["H max %"])
     assert list(tables["Table 4"].columns) == ["comparison", "H ours %", "H min %", "H max %", "H paper %",
-                                               "acc ours %", "acc min %", "acc max %", "acc paper %"]
+                                               "acc ours %", "acc min %", "acc max %", "acc paper %", "tracks"]
+    assert (tables["Table 4"]["tracks"] == 2).all()
     # seed 2's Full-on 150 % run failed: Table 3's comparison with it rests on seed 1 alone
     partial = improvement_tables(sweep_table(seeds=(1, 2), failed={("full-on", 150, 2)}))
     row = line(partial, "Table 3", "Tracking (300 %) to Full-on (150 %)")
     assert row["H ours %"] == pytest.approx(100 * (10.25 - 6.0) / 10.25) and row["H min %"] == row["H max %"]
+    assert row["tracks"] == 1
+    readable = with_ranges(partial["Table 3"]).set_index("comparison")
+    assert readable.loc["Tracking (300 %) to Full-on (150 %)", "H ours %"] == "41.5 (41.5 to 41.5; 1 of 2 tracks)"
+    assert readable.loc["Tracking (300 %) to Full-on (100 %)", "H ours %"] == "40.0 (40.0 to 40.0)"
     none = improvement_tables(sweep_table(seeds=(1, 2), failed={("full-on", 150, 1), ("full-on", 150, 2)}))
     assert np.isnan(line(none, "Table 3", "Tracking (300 %) to Full-on (150 %)")["H ours %"])
 
@@ -84,6 +90,21 @@ def test_best_level_is_the_smallest_mean_over_the_seeds():
     assert best.loc[("worn-0.40", "tracking"), "best_level_pct"] == 300
 
 
+def test_a_failed_run_leaves_its_track_out_of_the_whole_line():
+    """Seed 2's Full-on 150 % run failed: averaging each level over its own successful
+    runs would make 150 % best (10.25 on seed 1 against 100 %'s mean 11); on the tracks
+    where all levels ran (seed 1) 100 % stays best."""
+    frame = sweep_table(seeds=(1, 2), failed={("full-on", 150, 2)})
+    means = mean_over_seeds(frame).set_index(["contact", "strategy", "force_level_pct"])
+    assert means.loc[("worn-0.40", "full-on", 100), "max_rms_H_kN"] == pytest.approx(10.0)
+    assert means.loc[("worn-0.40", "tracking", 100), "max_rms_H_kN"] == pytest.approx(13.2)  # both seeds
+    best = best_levels(frame).set_index(["contact", "strategy"])
+    assert best.loc[("worn-0.40", "full-on"), "best_level_pct"] == 100
+    every = sweep_table(seeds=(1, 2), failed={("full-on", 150, 1), ("full-on", 100, 2)})
+    assert np.isnan(mean_over_seeds(every).set_index(["contact", "strategy", "force_level_pct"])
+                    .loc[("worn-0.40", "full-on", 300), "max_rms_H_kN"])
+
+
 def test_the_plan_runs_each_track_case_once_per_seed_and_each_ramp_down_once():
     one, three = (StudyPlan(seeds=seeds).cases() for seeds in ((1,), (1, 2, 3)))
     assert StudyPlan.quick().seeds == (1,) and len(StudyPlan().seeds) == 5
@@ -92,7 +113,8 @@ def test_the_plan_runs_each_track_case_once_per_seed_and_each_ramp_down_once():
     assert [c for c in three if c["kind"] == "critical"] == [c for c in one if c["kind"] == "critical"]
 
 
-@pytest.mark.parametrize("seeds", [(), (1, 1), (-1,), (1.5,)])
+@pytest.mark.parametrize("seeds", [(), (1, 1), (-1,), (1.5,), (True,)])
 def test_the_plan_refuses_seeds_that_are_not_distinct_non_negative_integers(seeds):
+    assert StudyPlan(seeds=(np.int64(3), 4)).seeds == (3, 4)
     with pytest.raises(ValueError, match="seeds must be distinct non-negative integers"):
         StudyPlan(seeds=seeds)

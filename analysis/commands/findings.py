@@ -48,6 +48,9 @@ def findings() -> dict:
            "ramp_down": {"critical_speed_kmh": ramp.speed_kmh, "vanishing_speed_kmh": ramp.vanishing_speed / KMH}}
     out["limit_cycle_mm"] = {f"{v:g} km/h": {f"from {a * 1e3:g} mm": limit_cycle_amplitude(worn, v * KMH, a) * 1e3
                                              for a in (1e-4, 8e-3)} for v in (150.0, 200.0, 240.0)}
+    out["small_cycles_by_strategy_mm"] = {
+        strategy: {f"{v:g} km/h": limit_cycle_amplitude(model, v * KMH, 1e-4) * 1e3 for v in (120.0, 160.0, 200.0)}
+        for strategy, model in ((s, locomotive(contact="worn-0.40", strategy=s)) for s in ("full-on", "tracking", "accelerating"))}
     linear = locomotive(contact="cone-0.15", creep_law="kalker", yaw_damper="viscous")
     v_lin = linear_critical_speed(linear, np.arange(20.0, 150.0, 1.0))
     ds = ramp_down(linear, v_start=1.03 * v_lin, v_end=0.97 * v_lin, deceleration=0.1, excitation=1e-4)

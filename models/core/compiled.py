@@ -33,7 +33,7 @@ class Kernel:
         self.f = ca.Function("f", args, [flat.xdot], ARGS, ["xdot"])
         self.g = ca.Function("g", args, [flat.z_next], ARGS, ["z_next"])
         self.h = ca.Function("h", args, [flat.y], ARGS, ["y"])
-        self.functions: dict[tuple, ca.Function] = {}
+        self.functions: dict[tuple, object] = {}  # steppers, native or mapped Functions
         self.build_count = 0  # native builds asked for (tests use it)
 
     @cached_property
@@ -218,5 +218,7 @@ class MappedStepper:
                                     list(mapped(xz, U, ca.repmat(p, 1, chunk))), ["xz", "U", "p"], ["XZ", "Y"])
 
     def __call__(self, xz0, U, p, every: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        if every < 1:
+            raise ValueError(f"{self.function.name()}: every must be >= 1, got {every}")
         XZ, Y = self.function(xz0, U, p)
         return np.asarray(XZ), np.asarray(Y)[:, ::every]

@@ -9,7 +9,8 @@ updated first, at the sample instant, and held (zero-order hold) with the inputs
     x_k+1 = RK4^n(x_k; z_k+, u_k, p, h = Ts / n)
 
 and, in the same Function (its expressions shared with the first RK4 stage), the
-outputs y_k = h(x_k, z_k+, u_k, p) of the recorded samples.
+outputs y_k = h(x_k, z_k+, u_k, p): computed at every sample, stored by the stepping
+loop at the recorded ones.
 """
 from __future__ import annotations
 
