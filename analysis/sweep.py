@@ -21,7 +21,10 @@ process pool by default, a Dask cluster through ``scheduler``), shows a tqdm bar
 writes each finished case atomically to ``out_dir/cases/<case_id>.json`` as it arrives,
 skips cases already on disk (an interrupted sweep resumes without recomputing) and
 gathers everything into ``out_dir/sweep.nc`` (xarray, dimension ``case``) and
-``out_dir/sweep.csv``.
+``out_dir/sweep.csv``.  Each record carries the :func:`code_version` that computed it;
+a resume runs again the cases computed by another version (runs near the critical speed
+are chaotic: any change of the code moves their numbers) and keeps the old records in
+``out_dir/cases/stale/<version>/``.
 
 Cost of structure.  The model *structure* (fidelity, contact, creep law, strategy,
 damper lag on/off) costs seconds to build; values (force level, tau63, parameter
@@ -46,6 +49,7 @@ import math
 import multiprocessing
 import os
 import time
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
@@ -96,6 +100,30 @@ def complete(case: Mapping[str, Any]) -> dict[str, Any]:
         raise ValueError(f"{kind} case has key(s) {foreign} of another kind")
     full = {**DEFAULTS, **KINDS[kind], **case}
     return {k: v.item() if isinstance(v, np.generic) else v for k, v in full.items()}
+
+
+#: what computes a case: these folders of the repository (source and data files)
+CODE_FOLDERS = ("models", "analysis")
+
+
+def source_version(root: Path, folders: Sequence[str] = CODE_FOLDERS) -> str:
+    """A hash of every file under ``root/<folder>`` (paths and contents; caches skipped)
+    and of the CasADi version."""
+    import casadi
+
+    digest = hashlib.sha256(casadi.__version__.encode())
+    for folder in folders:
+        for path in sorted((root / folder).rglob("*")):
+            if path.is_file() and "__pycache__" not in path.parts:
+                digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:12]
+
+
+@lru_cache(maxsize=1)
+def code_version() -> str:
+    """The version of the code that computes cases in this process (:func:`source_version`
+    of this repository)."""
+    return source_version(Path(__file__).resolve().parent.parent)
 
 
 def case_id(case: Mapping[str, Any]) -> str:
@@ -173,7 +201,7 @@ def run_case(case: Mapping[str, Any]) -> dict[str, Any]:
     except Exception as err:  # a malformed case is a failed case
         return {**case, "case_id": _hash(case), "status": "failed", "error": f"{type(err).__name__}: {err}",
                 "elapsed_s": time.perf_counter() - start}
-    record = {**full, "case_id": case_id(full), "status": "ok", "error": ""}
+    record = {**full, "case_id": case_id(full), "status": "ok", "error": "", "code_version": code_version()}
     try:
         model = _structure_model(*structure_key(full))
         p = _parameter_vector(model, full)
@@ -227,6 +255,7 @@ def run_sweep(cases: Iterable[Mapping[str, Any]], out_dir: str | os.PathLike, ex
     case_dir.mkdir(parents=True, exist_ok=True)
     unique = {case_id(c): complete(c) for c in cases}
     records = {cid: _load(case_dir / f"{cid}.json") for cid in unique if (case_dir / f"{cid}.json").exists()}
+    _set_aside_stale(records, case_dir)
     todo = [c for cid, c in unique.items() if cid not in records]
     batches = batches_by_structure(todo, batch_size)
 
@@ -350,6 +379,22 @@ def _write_atomic(path: Path, record: Mapping[str, Any]) -> None:
 
 def _load(path: Path) -> dict[str, Any]:
     return json.loads(path.read_text())
+
+
+def _set_aside_stale(records: dict[str, dict], case_dir: Path) -> None:
+    """Move the records computed by another :func:`code_version` out of ``records`` and
+    into ``case_dir/stale/<their version>/``, and say so."""
+    current = code_version()
+    stale = {cid: r.get("code_version", "unknown") for cid, r in records.items() if r.get("code_version") != current}
+    for cid, version in stale.items():
+        folder = case_dir / "stale" / version
+        folder.mkdir(parents=True, exist_ok=True)
+        os.replace(case_dir / f"{cid}.json", folder / f"{cid}.json")
+        del records[cid]
+    if stale:
+        warnings.warn(f"{len(stale)} case(s) in {case_dir} were computed by another version of the code "
+                      f"({', '.join(sorted(set(stale.values())))}; now {current}): running them again, the old "
+                      f"records kept in {case_dir / 'stale'}", RuntimeWarning, stacklevel=3)
 
 
 def _write_results(out: Path, frame: pd.DataFrame, dataset: xr.Dataset) -> None:

@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 import xarray as xr
 
-from analysis.sweep import (batches_by_structure, case_id, complete, grid, load_sweep, run_case, run_sweep,
-                            structure_key, table)
+from analysis.sweep import (batches_by_structure, case_id, code_version, complete, grid, load_sweep, run_case,
+                            run_sweep, source_version, structure_key, table)
 
 #: Short, quick cases on the worn profile (300 % force level runs stably at 220 km/h).
 TRACK = {"kind": "track", "contact": "worn-0.40", "force_level_pct": 300.0, "speed_kmh": 220.0, "length_m": 200.0,
@@ -128,6 +128,38 @@ def test_resume_runs_only_the_missing_case(pool_sweep, tmp_path):
     assert [case_id(c) for c in submitted] == [case_id(CRITICAL)]
     assert result.computed == 1
     pd.testing.assert_frame_equal(numbers(result), numbers(pool_sweep))
+
+
+def test_a_case_computed_by_another_code_version_runs_again_and_its_record_is_kept(pool_sweep, tmp_path):
+    (tmp_path / "cases").mkdir()
+    for case in CASES:
+        name = f"{case_id(case)}.json"
+        record = json.loads((pool_sweep.out_dir / "cases" / name).read_text())
+        if case is CRITICAL:
+            record.update(code_version="0123456789ab", critical_speed_kmh=-1.0)  # an older code's record
+        (tmp_path / "cases" / name).write_text(json.dumps(record))
+    with pytest.warns(RuntimeWarning, match="1 case.* computed by another version of the code .*0123456789ab"):
+        result = run_sweep(CASES, tmp_path, max_workers=1, progress=False)
+    assert result.computed == 1
+    pd.testing.assert_frame_equal(numbers(result), numbers(pool_sweep))
+    kept = json.loads((tmp_path / "cases" / "stale" / "0123456789ab" / f"{case_id(CRITICAL)}.json").read_text())
+    assert kept["critical_speed_kmh"] == -1.0
+    assert set(result.table["code_version"]) == {code_version()}
+
+
+def test_the_code_version_follows_every_source_and_data_file(tmp_path):
+    for name in ("models/a.py", "models/data/b.toml", "analysis/c.py"):
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / name).write_text("x = 1\n")
+    first = source_version(tmp_path)
+    (tmp_path / "models/__pycache__").mkdir()
+    (tmp_path / "models/__pycache__/a.pyc").write_bytes(b"cache")
+    (tmp_path / "notes.md").write_text("not code")
+    assert source_version(tmp_path) == first and len(first) == 12
+    (tmp_path / "models/data/b.toml").write_text("x = 2\n")
+    second = source_version(tmp_path)
+    (tmp_path / "models/data/b.toml").rename(tmp_path / "models/data/d.toml")
+    assert len({first, second, source_version(tmp_path)}) == 3
 
 
 def test_failed_cases_are_recorded_and_do_not_stop_the_others(tmp_path):
