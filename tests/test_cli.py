@@ -103,6 +103,7 @@ def test_critical_speed_short_ramp(tmp_path, capsys):
     (["--contact", "nope"], "nope"),
     (["--force-level", "-5"], "--force-level"),
     (["--set", "unknown.name=1"], "unknown.name"),
+    (["--set", "mass.carbdy=1"], "parameter(s) ['mass.carbdy'] (did you mean mass.carbody"),  # no KeyError quotes
     (["--set", "primary.k_y"], "NAME=VALUE"),
     (["--set", "yaw_damper.level=2"], "--force-level"),
     (["--track", "missing.csv"], "missing.csv"),

@@ -288,7 +288,7 @@ def test_parameters_by_name_overrides_and_params(cone):
 
 
 def test_unknown_and_invalid_parameters_are_named(cone):
-    with pytest.raises(KeyError, match="mass.carbdy"):
+    with pytest.raises(KeyError, match=r"mass.carbdy.*did you mean mass.carbody"):
         locomotive(contact="cone-0.2", overrides={"mass.carbdy": 1.0}, jit=False)
     with pytest.raises(KeyError, match="no_such.thing"):
         cone.params({"no_such.thing": 1.0})

@@ -126,7 +126,7 @@ def test_synthesis_fades_in_from_the_ideal_track():
 
 
 def test_synthesis_rejects_bad_band():
-    with pytest.raises(ValueError, match="exceeds the track length"):
+    with pytest.raises(ValueError, match="shorter than the longest wavelength"):
         synthesize(length=100.0, wavelength_band=(3.0, 150.0))
     with pytest.raises(ValueError, match="wavelength_band"):
         synthesize(length=500.0, ds=2.0, wavelength_band=(3.0, 100.0))

@@ -37,7 +37,9 @@ def synthesize(level: str = "erri-low", length: float = 3000.0, seed: int = 1, d
         raise ValueError(f"wavelength_band {wavelength_band} must satisfy 2 ds = {2 * ds:g} m < min < max")
     n = int(round(length / ds)) + 1
     if lam_max > n * ds:
-        raise ValueError(f"longest wavelength {lam_max:g} m exceeds the track length {length:g} m")
+        raise ValueError(f"a synthetic track of {length:g} m is shorter than the longest wavelength of its "
+                         f"irregularities, {lam_max:g} m (wavelength_band {wavelength_band}): make the track (the "
+                         f"run) longer than that or narrow the band")
 
     d_omega = 2 * np.pi / (n * ds)
     omega = d_omega * np.arange(n // 2 + 1)

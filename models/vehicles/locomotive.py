@@ -18,6 +18,7 @@ connections do not change.  Wheelsets are numbered from the front: ws1, ws2 in
 """
 from __future__ import annotations
 
+import difflib
 from collections.abc import Mapping
 from functools import lru_cache
 
@@ -83,10 +84,13 @@ def parameter_entries(overrides: Mapping[str, float] | None = None) -> dict[str,
 
 
 def apply_overrides(entries: dict[str, Entry], overrides: Mapping[str, float] | None, where: str) -> dict[str, Entry]:
-    """``entries`` with values replaced by name; unknown names are a KeyError naming them."""
+    """``entries`` with values replaced by name; unknown names are a KeyError naming them
+    (with the closest known names)."""
     unknown = [k for k in (overrides or {}) if k not in entries]
     if unknown:
-        raise KeyError(f"unknown locomotive parameter(s) {unknown}; see {where}")
+        close = sorted({m for k in unknown for m in difflib.get_close_matches(k, entries, n=2)})
+        hint = f" (did you mean {', '.join(close)}?)" if close else ""
+        raise KeyError(f"unknown locomotive parameter(s) {unknown}{hint}; see {where}")
     for key, value in (overrides or {}).items():
         entries[key] = Entry(key, float(value), entries[key].unit, entries[key].doc, "override", entries[key].bounds)
     return entries
