@@ -443,3 +443,27 @@ def test_the_semi_active_laws_remove_the_small_stable_oscillations_of_the_passiv
     assert amplitude["full-on"] > 0.8e-3
     assert amplitude["tracking"] < 0.05e-3
     assert amplitude["accelerating"] < 0.6 * amplitude["full-on"]
+
+
+def test_the_tracking_dampers_switch_by_eq1_from_the_vehicles_own_states_and_the_track():
+    """End to end in the assembled vehicle: every yaw damper of a Tracking run on track is
+    on exactly when (dphi_t - dphi_b)(phi_t - phi_r) >= 0 (paper eq. 1), with phi_t the
+    frame's yaw, dphi_b the car body's yaw rate and phi_r the track axis under the bogie's
+    two wheelsets, all taken from the recorded run (pure relative yaw: both sides alike)."""
+    from analysis.simulate import run_on_track, synthesized_track
+
+    model = locomotive(contact="worn-0.40", strategy="tracking")
+    track = synthesized_track("erri-low", 300.0, 1)
+    ds = run_on_track(model, track, 220 / 3.6, 300.0)
+    x = {w["name"]: w["x"] for w in model.flat.options["layout"]["wheelsets"]}
+    s = ds.distance.values
+    for bogie, front, rear in (("front_bogie", "front_bogie.ws1", "front_bogie.ws2"),
+                               ("rear_bogie", "rear_bogie.ws3", "rear_bogie.ws4")):
+        axis = (track.alignment(s + x[front]) - track.alignment(s + x[rear])) / (x[front] - x[rear])
+        angle = ds[f"{bogie}.frame.yaw"].values - axis
+        rate = ds[f"{bogie}.frame.yaw_dot"].values - ds["carbody.yaw_dot"].values
+        expected = (rate * angle >= 0).astype(float)
+        for side in ("left", "right"):
+            on = ds.damper_on.sel(damper=f"{bogie}.yaw_damper_{side}").values
+            assert np.array_equal(on, expected)
+            assert 0.3 < on.mean() < 0.7  # it does switch
