@@ -87,9 +87,10 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
     t_k (discrete states: those held during sample k) and the outputs at t_k (computed by
     the compiled step itself), every ``decimate``-th sample; ``outputs`` never changes
     the trajectory, nor does ``decimate`` unless the sub-steps follow a speed profile
-    (its chunks, rounded to a multiple of ``decimate``, then start elsewhere).  ``check(t, XZ, Y)`` (recorded samples) may return a message
-    to stop the run (e.g. derailment), or (message, index of the failing sample) to keep
-    the run only up to that sample.  ``chunk`` is rounded to a multiple of ``decimate``.
+    (its chunks, rounded to a multiple of ``decimate``, then start elsewhere).
+    ``check(t, XZ, Y)`` (recorded samples) may return a message to stop the run (e.g.
+    derailment), or (message, index of the failing sample) to keep the run only up to
+    that sample.  ``chunk`` is rounded to a multiple of ``decimate``.
     ``outputs``: the names of the outputs to record (default all).  ``min_speed`` (m/s):
     the run's lowest speed, for models whose stable step depends on it
     (:meth:`CompiledModel.substeps`; None: the model's worst case), or the speed as a

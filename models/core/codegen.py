@@ -10,9 +10,10 @@ machine, and a warning says so once.
 A time step compiles with its own driver loop (:func:`jit_stepper`): the step is applied
 n times in C, each state and every ``every``-th sample's outputs written straight into
 their columns of the results, so a chunk of any length costs one call and no copies.
-``-fno-semantic-interposition`` lets the compiler inline CasADi's small helpers (casadi_sq, casadi_fmax) that are global symbols;
-reassociation lets it vectorise and fuse the long sums of the rhs (results change at the
-level of rounding; the same build gives the same numbers).
+``-fno-semantic-interposition`` lets the compiler inline CasADi's small helpers
+(casadi_sq, casadi_fmax) that are global symbols; reassociation lets it vectorise and fuse
+the long sums of the rhs (results change at the level of rounding; the same build gives
+the same numbers).
 """
 from __future__ import annotations
 
