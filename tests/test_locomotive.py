@@ -449,7 +449,8 @@ def test_the_tracking_dampers_switch_by_eq1_from_the_vehicles_own_states_and_the
     """End to end in the assembled vehicle: every yaw damper of a Tracking run on track is
     on exactly when (dphi_t - dphi_b)(phi_t - phi_r) >= 0 (paper eq. 1), with phi_t the
     frame's yaw, dphi_b the car body's yaw rate and phi_r the track axis under the bogie's
-    two wheelsets, all taken from the recorded run (pure relative yaw: both sides alike)."""
+    two wheelsets, all taken from the recorded run (pure relative yaw: both sides alike);
+    it switches about twenty times per second, as the paper's (section 3.1, Fig. 7)."""
     from analysis.simulate import run_on_track, synthesized_track
 
     model = locomotive(contact="worn-0.40", strategy="tracking")
@@ -466,4 +467,6 @@ def test_the_tracking_dampers_switch_by_eq1_from_the_vehicles_own_states_and_the
         for side in ("left", "right"):
             on = ds.damper_on.sel(damper=f"{bogie}.yaw_damper_{side}").values
             assert np.array_equal(on, expected)
-            assert 0.3 < on.mean() < 0.7  # it does switch
+            assert 0.3 < on.mean() < 0.7  # it does switch,
+            switches_per_second = np.count_nonzero(np.diff(on)) / float(ds.time[-1])
+            assert 12 < switches_per_second < 28  # at the bogies' hunting rhythm: paper 3.1, "twenty times per second"
