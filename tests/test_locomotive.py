@@ -450,7 +450,8 @@ def test_the_tracking_dampers_switch_by_eq1_from_the_vehicles_own_states_and_the
     on exactly when (dphi_t - dphi_b)(phi_t - phi_r) >= 0 (paper eq. 1), with phi_t the
     frame's yaw, dphi_b the car body's yaw rate and phi_r the track axis under the bogie's
     two wheelsets, all taken from the recorded run (pure relative yaw: both sides alike);
-    it switches about twenty times per second, as the paper's (section 3.1, Fig. 7)."""
+    it switches about twenty times per second, as the paper's (section 3.1, Fig. 7), and
+    Accelerating about as often (here 20; paper: thirty)."""
     from analysis.simulate import run_on_track, synthesized_track
 
     model = locomotive(contact="worn-0.40", strategy="tracking")
@@ -470,3 +471,7 @@ def test_the_tracking_dampers_switch_by_eq1_from_the_vehicles_own_states_and_the
             assert 0.3 < on.mean() < 0.7  # it does switch,
             switches_per_second = np.count_nonzero(np.diff(on)) / float(ds.time[-1])
             assert 12 < switches_per_second < 28  # at the bogies' hunting rhythm: paper 3.1, "twenty times per second"
+    accelerating = run_on_track(locomotive(contact="worn-0.40", strategy="accelerating"), track, 220 / 3.6, 300.0)
+    on = accelerating.damper_on.values
+    rates = np.count_nonzero(np.diff(on, axis=0), axis=0) / float(accelerating.time[-1])
+    assert np.all((12 < rates) & (rates < 30))
