@@ -1,0 +1,56 @@
+"""The five-track mean improvements of the Tables 3 and 4 comparisons under two ways of
+stepping a model, for the benchmarks that weigh speed against the study's numbers."""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+
+import numpy as np
+
+from analysis.evaluate import evaluate_run, improvement
+from analysis.simulate import run_on_track, synthesized_track
+from models.components import KMH
+
+SPEED = 220 * KMH  # as the study computes it: runs near the critical speed are chaotic to the last bit
+SEEDS = range(1, 6)
+#: (contact, candidate (strategy, level), reference (strategy, level))
+COMPARISONS = [("worn-0.40", ("tracking", 1.0), ("full-on", 1.0)), ("worn-0.40", ("accelerating", 1.0), ("full-on", 1.0)),
+               ("worn-0.40", ("tracking", 3.0), ("full-on", 1.5)), ("worn-0.40", ("tracking", 3.0), ("full-on", 1.0)),
+               ("worn-0.40", ("accelerating", 3.0), ("full-on", 1.0)),
+               ("s1002-60e1-1:40", ("tracking", 3.0), ("full-on", 1.0)),
+               ("s1002-60e1-1:40", ("accelerating", 3.0), ("full-on", 1.0))]
+
+
+def compare(build: Callable[[str, str], object], ways: Mapping[str, Callable[[object], dict]]) -> None:
+    """Run every configuration of :data:`COMPARISONS` on seeds 1-5 in each of the ``ways``
+    (name -> function(model) -> keyword arguments of :func:`run_on_track`, which may also
+    set the model up), then print each way's real-time factor (seeds 2-5: compiles apart)
+    and the mean improvements (H, body acceleration) side by side, with the largest change."""
+    values, clock = {}, {name: [0.0, 0.0] for name in ways}
+    for contact, strategy, level in sorted({(c, *run) for c, cand, ref in COMPARISONS for run in (cand, ref)}):
+        model = build(contact, strategy)
+        p = model.params({"yaw_damper.level": level})
+        for seed in SEEDS:
+            track = synthesized_track("erri-low", 3000.0, seed)
+            for name, way in ways.items():
+                options = way(model)
+                start = time.perf_counter()
+                ds = run_on_track(model, track, SPEED, 3000.0, p=p, **options)
+                if seed > SEEDS[0]:
+                    clock[name][0] += time.perf_counter() - start
+                    clock[name][1] += float(ds.time[-1])
+                result = evaluate_run(ds)
+                values[contact, strategy, level, seed, name] = (result.max_rms_H_kN, result.max_rms_body_acc)
+    names = list(ways)
+    print("real-time factors of the track runs (seeds 2-5): "
+          + ", ".join(f"{n}: {clock[n][1] / clock[n][0]:.0f} x" for n in names))
+    print("mean improvement over seeds 1-5, % (H, body acceleration): " + " | ".join(names))
+    largest = 0.0
+    for contact, cand, ref in COMPARISONS:
+        means = {n: [np.mean([improvement(values[(contact, *ref, s, n)][q], values[(contact, *cand, s, n)][q])
+                              for s in SEEDS]) for q in (0, 1)] for n in names}
+        largest = max(largest, *np.abs(np.subtract(means[names[1]], means[names[0]])))
+        print(f"    {contact} {cand} vs {ref}: " + " | ".join(f"{means[n][0]:6.1f} {means[n][1]:6.1f}" for n in names))
+    single = [abs(values[k][0] / values[k[:-1] + (names[0],)][0] - 1) for k in values if k[-1] == names[1]]
+    print(f"    largest change of a mean: {largest:.1f} points; of a single run's H: median {np.median(single):.2%}, "
+          f"max {np.max(single):.1%}")

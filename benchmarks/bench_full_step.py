@@ -1,0 +1,32 @@
+"""What 1 ms RK4 steps would buy the full model: its default 0.5 ms sub-steps against one
+step per 1 ms sample.
+
+The step rule (``models.vehicles.full.max_step``) keeps |s h| <= 2 for the 405 Hz contact
+mode of the wheels on the rails (s = -380 +- 2540j 1/s), hence two sub-steps per sample.
+One 1 ms step (|s h| = 2.57) is still stable, but RK4 then damps that mode numerically:
+its amplification per step is 0.19 against the exact 0.68, so the dynamic wheel loads
+above about 100 Hz are not resolved.  Prints the real-time factors of both and the
+five-track mean improvements of the Tables 3 and 4 comparisons (about 4 minutes).
+"""
+from __future__ import annotations
+
+from _table_means import compare
+
+from models.vehicles.full import max_step
+from models.vehicles.locomotive import locomotive
+
+
+def with_rule(rule):
+    def set_up(model):
+        model.flat.options["max_step"] = rule
+        return {}
+    return set_up
+
+
+def main() -> None:
+    compare(lambda contact, strategy: locomotive("full", contact=contact, strategy=strategy),
+            {"0.5 ms": with_rule(max_step), "1 ms": with_rule(None)})
+
+
+if __name__ == "__main__":
+    main()
