@@ -1,7 +1,8 @@
 """Full-fidelity (58 mechanical DoF, elastic contact) locomotive benchmark, compile time apart.
 
-Track run at 220 km/h over 1000 m (target >= 50 x real time on one core), best of three
-runs.  The model's stepper refines the 1 ms samples into sub-steps of at most
+Track run at 220 km/h over 3000 m, the study's run (target >= 50 x real time on one core),
+best of three runs; a 1000 m run shows the part of the fixed cost per run (inputs, the
+Dataset) apart.  The model's stepper refines the 1 ms samples into sub-steps of at most
 ``max_step(V)`` (RK4 limit of the Hertz contact on the rail mass and of the creep damping
 at low speed, see models/vehicles/full.py): 0.5 ms at 220 km/h.
 """
@@ -17,13 +18,15 @@ from models.vehicles.locomotive import locomotive
 def main() -> None:
     t_build, model = timed(lambda: locomotive("full", contact="worn-0.40", strategy="tracking"))
     print(f"full model: {model.nx} states, {model.nz} discrete states; build + flatten {t_build:.2f} s")
-    track = synthesize("erri-high", length=1010.0, seed=1)
+    track = synthesize("erri-high", length=3010.0, seed=1)
     t_compile, _ = timed(lambda: run_on_track(model, track, 220 / 3.6, 50.0))
     print(f"first run incl. JIT compile (cached on disk afterwards): {t_compile:.2f} s")
-    t_run, ds = timed(lambda: run_on_track(model, track, 220 / 3.6, 1000.0), repeats=3)
-    simulated = float(ds.time[-1])
-    print(f"track run 1000 m at 220 km/h (Ts 1 ms, sub-steps of {1 / model.substeps(1e-3, 1, 220 / 3.6):g} ms): {simulated:.1f} s simulated "
-          f"in {t_run:.2f} s -> {simulated / t_run:.1f} x real time (target 50)")
+    step_ms = 1 / model.substeps(1e-3, 1, 220 / 3.6)
+    for length in (3000.0, 1000.0):
+        t_run, ds = timed(lambda: run_on_track(model, track, 220 / 3.6, length), repeats=3)
+        simulated = float(ds.time[-1])
+        print(f"track run {length:.0f} m at 220 km/h (Ts 1 ms, sub-steps of {step_ms:g} ms): {simulated:.1f} s simulated "
+              f"in {t_run:.2f} s -> {simulated / t_run:.1f} x real time (target 50)")
 
 
 if __name__ == "__main__":
