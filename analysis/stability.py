@@ -224,12 +224,18 @@ def least_damped(eigenvalues: np.ndarray) -> np.ndarray:
     return s[np.arange(len(s)), pick]
 
 
+def least_damped_modes(model: CompiledModel, speeds: Sequence[float], x0=None, z0=None, p=None,
+                       speed_input: str = SPEED_INPUT) -> np.ndarray:
+    """The eigenvalue s (1/s) of the least damped oscillatory mode at each speed (m/s)."""
+    x0, z0, p = _operating_point(model, x0, z0, p)
+    A = system_matrices(model, x0, z0, _speed_inputs(model, np.asarray(speeds, dtype=float).ravel(), speed_input), p)
+    return least_damped(np.linalg.eigvals(A))
+
+
 def growth_rates(model: CompiledModel, speeds: Sequence[float], x0=None, z0=None, p=None,
                  speed_input: str = SPEED_INPUT) -> np.ndarray:
     """g(V) = Re s of the least damped oscillatory mode at each speed (1/s): > 0, it grows."""
-    x0, z0, p = _operating_point(model, x0, z0, p)
-    A = system_matrices(model, x0, z0, _speed_inputs(model, np.asarray(speeds, dtype=float).ravel(), speed_input), p)
-    return least_damped(np.linalg.eigvals(A)).real
+    return least_damped_modes(model, speeds, x0, z0, p, speed_input).real
 
 
 def unstable_band(model: CompiledModel, speeds: Sequence[float], x0=None, z0=None, p=None,

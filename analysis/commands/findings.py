@@ -14,7 +14,7 @@ import json
 
 import numpy as np
 
-from models.components import KMH, SPEED_INPUT
+from models.components import KMH
 
 
 
@@ -136,20 +136,13 @@ FULL_VARIANTS = {"rigid rails": {"rail.k_y": 100, "rail.k_z": 100},
                  "bearing x 100": {"axlebox.k_bearing": 100}, "no contact damping": {"wheel_rail.c_contact": 0.0}}
 
 
-def least_damped_frequency(model, speed: float) -> float:
-    """Frequency (Hz) of the least damped oscillatory mode at ``speed`` (m/s)."""
-    from analysis.linear import frequency_hz
-    from analysis.stability import least_damped, system_matrices
-
-    return float(frequency_hz(least_damped(np.linalg.eigvals(system_matrices(model, u=model.inputs({SPEED_INPUT: speed}))[0]))[0]))
-
-
 def full_vs_lateral() -> dict:
     """Linear critical speeds (km/h) on the 0.2 cone with viscous yaw dampers: both models
     with Polach and Kalker, the frequency of the mode that goes unstable, and with Kalker
     the full and the lateral model under the changes of FULL_VARIANTS (parameters only:
     no rebuild)."""
-    from analysis.stability import linear_critical_speed
+    from analysis.linear import frequency_hz
+    from analysis.stability import least_damped_modes, linear_critical_speed
     from models.vehicles.locomotive import locomotive
 
     speeds = np.arange(50.0, 501.0, 10.0) * KMH
@@ -159,7 +152,7 @@ def full_vs_lateral() -> dict:
     for (fidelity, law), model in models.items():
         v = linear_critical_speed(model, speeds)
         out[f"{fidelity}, {law}"] = v / KMH
-        out[f"{fidelity}, {law}: unstable mode, Hz"] = least_damped_frequency(model, v)
+        out[f"{fidelity}, {law}: unstable mode, Hz"] = float(frequency_hz(least_damped_modes(model, [v]))[0])
     for fidelity in ("full", "lateral"):
         model = models[(fidelity, "kalker")]
         for name, factors in FULL_VARIANTS.items():

@@ -172,7 +172,7 @@ class Wheelset(RigidBody):
         ``moment`` (everything else acting on it); with ``creep`` (per side, the creep force
         per unit load T_s / N_s) the loads carry their creep forces too."""
         directions = {}
-        for side in ("left", "right"):
+        for side, _ in SIDES:
             _, normal, point = frames[side]
             direction = normal if creep is None else normal + creep[side]
             directions[side] = (direction[2], ca.cross(point, direction)[0])
@@ -226,7 +226,7 @@ class Wheelset(RigidBody):
             creepages[side] = (xi_x, xi_y)
         loads = dict(zip(("left", "right"), self.normal_loads(force, moment, frames, per_load)))
         F, M, self._creepages = flange_force, flange_moment, {}
-        for side in ("left", "right"):
+        for side, _ in SIDES:
             _, normal, point = frames[side]
             T = loads[side] * per_load[side]
             self._creepages[side] = (T, *creepages[side])

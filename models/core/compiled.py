@@ -185,8 +185,7 @@ class CompiledModel:
             step = sampled_step(self.f, self.g, self.nx, self.nz, self.nu, self.np, Ts, substeps,
                                 name=f"{_cname(self.name)}_step", outputs=self.h)
             if native:
-                self.kernel.build_count += 1
-                functions[key] = codegen.jit_stepper(step)
+                functions[key] = self._native(step, codegen.jit_stepper)
             else:
                 if self.jit:
                     codegen.warn_no_compiler()
@@ -198,9 +197,10 @@ class CompiledModel:
         """Whether this model runs as native code (``jit`` and a C compiler present)."""
         return self.jit and codegen.c_compiler() is not None
 
-    def _native(self, fun: ca.Function):
+    def _native(self, fun: ca.Function, build=codegen.jit):
+        """``fun`` built to native code by ``build`` (counted: tests check nothing rebuilds)."""
         self.kernel.build_count += 1
-        return codegen.jit(fun)
+        return build(fun)
 
 
 def _cname(name: str) -> str:
