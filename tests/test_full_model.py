@@ -245,12 +245,14 @@ def test_ramp_down_critical_speed_close_to_lateral_with_stiff_series_compliances
     (cycles up to the flange) of the two models agrees once the full model's rails and
     bearings are stiff (measured 194 against 201 km/h): the wheelsets of both roll freely on
     their mean radius (the lateral model by its free spin, the full one by its vehicle
-    running ahead of the reference, see models/vehicles/full.py).  Within 10 %; with the car
-    body held to the reference, the full model's rises (measured 235 km/h)."""
+    running ahead of the reference, see models/vehicles/full.py).  Within 10 %.  Held to the
+    reference, the lateral model's spin (measured 258 km/h) and the full model's car body
+    (238 km/h) keep a traction-like creepage, and both rise by more than 10 %."""
     from analysis.commands.findings import full_vs_lateral_ramp_down
     from analysis.critical_speed import critical_speed_run
     speeds = full_vs_lateral_ramp_down(critical_speed_run(locomotive(contact="worn-0.40")).speed_kmh)
     assert speeds["full, rails and bearings stiff"] == pytest.approx(speeds["lateral"], rel=0.10)
     assert speeds["full"] < speeds["full, rails and bearings stiff"]
-    # held to its reference, the car body keeps the hunting wheelsets' traction-like creepage
+    # held to the reference, the spin or the car body keeps the hunting wheelsets' traction-like creepage
+    assert speeds["lateral, spin held"] > 1.1 * speeds["lateral"]
     assert speeds["full, stiff, car body held"] > 1.1 * speeds["full, rails and bearings stiff"]

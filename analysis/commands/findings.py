@@ -4,9 +4,10 @@ Linear critical speeds of worn-0.40 (centre slope and 3 mm equivalent conicity),
 ramp-down critical and vanishing speeds, the limit-cycle amplitude at constant speed from
 a small and a large excitation, the linear-vs-ramp-down cross-check, and the
 sensitivities to the bogie yaw stiffness reading, the friction coefficient and elastic
-damper mounts; the full against the lateral model: linear critical speeds and what moves
-them, the unstable band at high conicity, and the ramp-downs (with the full model's car
-body also held to its reference).  About a minute on one core.
+damper mounts; the small stable cycles of each control law; the full against the lateral
+model: linear critical speeds and what moves them, the unstable band at high conicity, and
+the ramp-downs (with the lateral model's wheelset spin and the full model's car body also
+held to the reference).  About 1.5 minutes on one core.
 """
 from __future__ import annotations
 
@@ -72,32 +73,46 @@ STIFF_SERIES = {"rail.k_y": 1e9, "axlebox.k_bearing": 1e9}
 
 
 def full_vs_lateral_ramp_down(lateral_kmh: float) -> dict:
-    """The paper's ramp-down on worn-0.40 (MR Full-on 100 %): the lateral model's value, the
-    full model's, the full model's with its rails and bearings stiff, and that with its car
-    body held to the reference by a longitudinal spring, so that a wheelset hunting on a
-    larger mean radius keeps a traction-like creepage (README, the full model)."""
+    """The paper's ramp-down on worn-0.40 (MR Full-on 100 %): the lateral model's value, and
+    that with its wheelsets' spin held at V / r_c by torsional springs; the full model's,
+    the full model's with its rails and bearings stiff, and that with its car body held to
+    the reference by a longitudinal spring.  Held either way, a wheelset hunting on a larger
+    mean radius keeps a traction-like creepage (README, the full model)."""
     from analysis.critical_speed import critical_speed_run
     from models.vehicles.locomotive import locomotive
 
     full = locomotive("full", contact="worn-0.40")
-    held = held_to_reference()
-    return {"lateral": lateral_kmh, "full": critical_speed_run(full).speed_kmh,
+    spin_held = tied_to_reference("lateral", {f"spin_hold_{path.split('.')[1]}": path for path in WHEELSETS},
+                                  k_rot=(0, 1e7, 0), c_rot=(0, 1e4, 0))
+    held = tied_to_reference("full", {"speed_hold": "carbody"}, k=(1e6, 0, 0), c=(2e6, 0, 0))
+    return {"lateral": lateral_kmh, "lateral, spin held": critical_speed_run(spin_held).speed_kmh,
+            "full": critical_speed_run(full).speed_kmh,
             "full, rails and bearings stiff": critical_speed_run(full, full.params(STIFF_SERIES)).speed_kmh,
             "full, stiff, car body held": critical_speed_run(held, held.params(STIFF_SERIES)).speed_kmh}
 
 
-def held_to_reference(stiffness: float = 1e6, damping: float = 2e6):
-    """The full locomotive (worn-0.40) with its car body tied to the moving reference frame
-    by a longitudinal spring-damper (N/m, N s/m): an edit of the model, not a preset."""
+#: the locomotive's wheelsets (models.vehicles.locomotive numbers them from the front)
+WHEELSETS = ("front_bogie.ws1", "front_bogie.ws2", "rear_bogie.ws3", "rear_bogie.ws4")
+
+
+def tied_to_reference(fidelity: str, ties: dict[str, str], **spring):
+    """The locomotive (worn-0.40) with bodies tied to the moving reference frame: ``ties``
+    maps a spring-damper's name to the body (dotted path) it holds, ``spring`` its
+    coefficients (``k``, ``c``, ``k_rot``, ``c_rot`` of SpringDamper).  An edit of the
+    model, not a preset."""
     from models.components import SpringDamper
     from models.components.bodies import Ground
     from models.vehicles.locomotive import build
 
-    loco = build("full", contact="worn-0.40")
+    loco = build(fidelity, contact="worn-0.40")
     ground = loco.add(Ground("reference"))
-    hold = loco.add(SpringDamper("speed_hold", k=(stiffness, 0, 0), c=(damping, 0, 0)))
-    loco.connect(hold.a, ground.port("frame"))
-    loco.connect(hold.b, loco["carbody"].cog)
+    for name, path in ties.items():
+        body = loco
+        for part in path.split("."):
+            body = body[part]
+        tie = loco.add(SpringDamper(name, **spring))
+        loco.connect(tie.a, ground.port("frame"))
+        loco.connect(tie.b, body.cog)
     return loco.flatten().compile()
 
 

@@ -9,9 +9,9 @@ or a drive whose motor torque is small against them), so the wheelset rolls at t
 rolling radius of its two wheels.  Held at V / r_c instead, a wheelset hunting with a mean
 radius r_m > r_c (large amplitude on a worn profile) would keep a traction-like creepage
 (r_m - r_c) / r_c on both wheels, which takes adhesion from the lateral direction and
-holds the hunting down: on worn-0.40 the ramp-down critical speed was 251 km/h with the
-spin held, 201 with it free (the full model, whose vehicle is free to run ahead of its
-reference: 194 km/h with its rails and bearings stiff; `railstab findings`).
+holds the hunting down: on worn-0.40 the ramp-down critical speed is 258 km/h with the
+spin held by torsional springs, 201 with it free (the full model, whose vehicle is free to
+run ahead of its reference: 194 km/h with its rails and bearings stiff; `railstab findings`).
 Roll and height follow the contact geometry at the displacement relative to the track,
 y_r = y - y_t:  phi = phi_tab(y_r) + phi_c,  z = z_tab(y_r).
 
