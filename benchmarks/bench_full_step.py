@@ -10,10 +10,18 @@ five-track mean improvements of the Tables 3 and 4 comparisons (about 4 minutes)
 """
 from __future__ import annotations
 
-from _table_means import compare
+import numpy as np
 
+from _table_means import SPEED, compare
+
+from analysis.stability import system_matrices
 from models.vehicles.full import max_step
 from models.vehicles.locomotive import locomotive
+
+
+def rk4_amplification(z: complex) -> complex:
+    """RK4's growth factor per step for dx/dt = s x, z = s h."""
+    return 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
 
 
 def with_rule(rule):
@@ -24,6 +32,13 @@ def with_rule(rule):
 
 
 def main() -> None:
+    model = locomotive("full", contact="worn-0.40", jit=False)
+    values = np.linalg.eigvals(system_matrices(model, u=model.inputs({"motion.V": SPEED}))[0])
+    fastest = values[np.argmax(np.abs(values))]
+    for h in (0.5e-3, 1e-3):
+        print(f"fastest mode s = {fastest.real:.0f} {fastest.imag:+.0f}j 1/s, h = {h * 1e3:g} ms: |s h| = "
+              f"{abs(fastest * h):.2f}, RK4 amplification {abs(rk4_amplification(fastest * h)):.2f} per step, "
+              f"exact {abs(np.exp(fastest * h)):.2f}")
     compare(lambda contact, strategy: locomotive("full", contact=contact, strategy=strategy),
             {"0.5 ms": with_rule(max_step), "1 ms": with_rule(None)})
 
