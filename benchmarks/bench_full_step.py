@@ -26,7 +26,7 @@ def rk4_amplification(z: complex) -> complex:
 
 def with_rule(rule):
     def set_up(model):
-        model.flat.options["max_step"] = rule
+        model.max_step = rule  # this model's rule only: the shared structure keeps its own
         return {}
     return set_up
 

@@ -2,10 +2,10 @@
 
 At 220 km/h the free wheelset spin (the lateral model's fastest mode, |s| <= 6.0e4 / V)
 keeps |s h| <= 2 with one RK4 step per 2 ms sample, so the step rule, which plans for
-every preset with a margin, is lifted here (``max_step`` None).  Prints (1) the real-time
-factors of a 3000 m run at both sample periods in this process, compile time apart, and
-(2) the five-track mean improvements of the Tables 3 and 4 comparisons at both, with their
-largest difference (about a minute).
+every preset with a margin, is lifted for this benchmark's models (``max_step`` None).
+Prints (1) the real-time factors of a 3000 m run at both sample periods in this process,
+compile time apart, and (2) the five-track mean improvements of the Tables 3 and 4
+comparisons at both, with their largest difference (about a minute).
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ from models.vehicles.locomotive import locomotive
 
 def one_step_per_sample(contact: str, strategy: str):
     model = locomotive(contact=contact, strategy=strategy)
-    model.flat.options["max_step"] = None
+    model.max_step = None  # this model's rule only: the shared structure keeps its own
     return model
 
 

@@ -415,6 +415,16 @@ def test_fastest_mode_within_the_step(contact, creep_law):
     assert [model.substeps(1e-3, 1, v / 3.6) for v in (50.0, 100.0, 120.0, 220.0)] == [3, 2, 1, 1]
 
 
+def test_a_models_step_rule_is_its_own():
+    """Lifting one model's step rule (max_step None) leaves the shared structure and every
+    other model of it with theirs."""
+    lifted, other = (locomotive(contact="worn-0.40", jit=False) for _ in range(2))
+    lifted.max_step = None
+    assert lifted.flat is other.flat
+    assert lifted.substeps(1e-3, 1, 50 / 3.6) == 1 and other.substeps(1e-3, 1, 50 / 3.6) == 3
+    assert locomotive(contact="worn-0.40", jit=False).substeps(1e-3, 1, 50 / 3.6) == 3
+
+
 @pytest.mark.parametrize("contact", ["worn-0.40", "s1002-60e1-1:40", "s1002-60e1-1:20"])
 def test_centred_wheelset_rolls_on_the_table_radius(contact):
     """The centred wheelset's contact points are not on the taping line: the table's r at

@@ -18,7 +18,6 @@ import numpy as np
 from models.components import KMH
 
 
-
 def register(sub) -> None:
     parser = sub.add_parser("findings", help="recompute the README's stability findings and sensitivities")
     parser.add_argument("--json", action="store_true", help="print JSON")

@@ -71,6 +71,10 @@ class CompiledModel:
         self.kernel = _KERNELS[key]
         self.jit = jit
         self.f, self.g, self.h = self.kernel.f, self.kernel.g, self.kernel.h
+        #: the longest stable RK4 sub-step the model declares (its option ``max_step``, see
+        #: :meth:`substeps`); this model's own, so that setting it (None: no rule) leaves the
+        #: shared flat model and every other model of its structure alone
+        self.max_step = flat.options.get("max_step")
 
     # -- names and vectors ------------------------------------------------------------------
     x_names = property(lambda self: self.flat.names("x"))
@@ -160,9 +164,9 @@ class CompiledModel:
     # -- time stepping -------------------------------------------------------------------------
     def substeps(self, Ts: float, substeps: int = 1, min_speed: float | None = None) -> int:
         """The RK4 sub-steps per sample period: ``substeps``, or more if the model declares
-        its longest stable step (option ``max_step``: seconds, or a function of the run's
+        its longest stable step (:attr:`max_step`: seconds, or a function of the run's
         lowest speed ``min_speed`` in m/s, None for the model's worst case)."""
-        rule = self.flat.options.get("max_step")
+        rule = self.max_step
         if not rule:
             return int(substeps)
         h = rule(min_speed) if callable(rule) else float(rule)
