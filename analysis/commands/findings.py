@@ -7,7 +7,7 @@ sensitivities to the bogie yaw stiffness reading, the friction coefficient and e
 damper mounts; the small stable cycles of each control law; the full against the lateral
 model: linear critical speeds and what moves them, the unstable band at high conicity, and
 the ramp-downs (with the lateral model's wheelset spin and the full model's car body also
-held to the reference).  About 1.5 minutes on one core.
+held to the reference).  About a minute on one core.
 """
 from __future__ import annotations
 
