@@ -1,4 +1,4 @@
-"""Time simulation of compiled models: fixed-step (compiled RK4) and CVODES.
+"""Time simulation of compiled models: fixed-step (compiled explicit Runge-Kutta) and CVODES.
 
 Results are xarray Datasets: coordinate ``time`` (s); one variable per continuous
 state, discrete state and output under its dotted name; ``attrs`` record the run
@@ -81,7 +81,7 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
              checkpoint: str | os.PathLike | None = None, progress: bool = False,
              attrs: Mapping | None = None, outputs: list[str] | None = None,
              min_speed: float | Callable[[np.ndarray], np.ndarray] | None = None) -> xr.Dataset:
-    """Fixed-step simulation with the compiled sampled RK4 step.
+    """Fixed-step simulation with the compiled sampled step (the model's :attr:`method`, RK4 or RK3).
 
     Samples k = 0..N-1 at t_k = k Ts (N = round(t_end / Ts)); recorded: the states at
     t_k (discrete states: those held during sample k) and the outputs at t_k (computed by
@@ -169,7 +169,7 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
     XZ, Y = rec_xz[:, :filled], rec_y[:, :filled]
     # the most sub-steps a sample took: those of the run's lowest speed
     finest = model.substeps(Ts, substeps, lowest(np.arange(n_samples) * Ts))
-    info = {"model": model.name, "Ts": Ts, "substeps": finest, "integrator": "rk4", **(attrs or {})}
+    info = {"model": model.name, "Ts": Ts, "substeps": finest, "integrator": model.method.name, **(attrs or {})}
     ds = to_dataset(model, t, XZ[:model.nx], XZ[model.nx:], Y, info, out_names)
     if message:
         raise SimulationError(f"{model.name}: {message}", ds)

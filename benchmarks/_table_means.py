@@ -25,7 +25,8 @@ def compare(build: Callable[[str, str], object], ways: Mapping[str, Callable[[ob
     """Run every configuration of :data:`COMPARISONS` on seeds 1-5 in each of the ``ways``
     (name -> function(model) -> keyword arguments of :func:`run_on_track`, which may also
     set the model up), then print each way's real-time factor (seeds 2-5: compiles apart)
-    and the mean improvements (H, body acceleration) side by side, with the largest change."""
+    and the mean improvements (H, body acceleration) side by side, with the largest change
+    of each way from the first."""
     values, clock = {}, {name: [0.0, 0.0] for name in ways}
     for contact, strategy, level in sorted({(c, *run) for c, cand, ref in COMPARISONS for run in (cand, ref)}):
         model = build(contact, strategy)
@@ -45,12 +46,14 @@ def compare(build: Callable[[str, str], object], ways: Mapping[str, Callable[[ob
     print("real-time factors of the track runs (seeds 2-5): "
           + ", ".join(f"{n}: {clock[n][1] / clock[n][0]:.0f} x" for n in names))
     print("mean improvement over seeds 1-5, % (H, body acceleration): " + " | ".join(names))
-    largest = 0.0
+    largest = {n: 0.0 for n in names[1:]}
     for contact, cand, ref in COMPARISONS:
         means = {n: [np.mean([improvement(values[(contact, *ref, s, n)][q], values[(contact, *cand, s, n)][q])
                               for s in SEEDS]) for q in (0, 1)] for n in names}
-        largest = max(largest, *np.abs(np.subtract(means[names[1]], means[names[0]])))
+        for n in names[1:]:
+            largest[n] = max(largest[n], *np.abs(np.subtract(means[n], means[names[0]])))
         print(f"    {contact} {cand} vs {ref}: " + " | ".join(f"{means[n][0]:6.1f} {means[n][1]:6.1f}" for n in names))
-    single = [abs(values[k][0] / values[k[:-1] + (names[0],)][0] - 1) for k in values if k[-1] == names[1]]
-    print(f"    largest change of a mean: {largest:.1f} points; of a single run's H: median {np.median(single):.2%}, "
-          f"max {np.max(single):.1%}")
+    for n in names[1:]:
+        single = [abs(values[k][0] / values[k[:-1] + (names[0],)][0] - 1) for k in values if k[-1] == n]
+        print(f"    {n} against {names[0]}: largest change of a mean {largest[n]:.1f} points; of a single run's H: "
+              f"median {np.median(single):.2%}, max {np.max(single):.1%}")

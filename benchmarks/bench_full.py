@@ -2,9 +2,9 @@
 
 Track run at 220 km/h over 3000 m, the study's run (target >= 50 x real time on one core),
 best of three runs; a 1000 m run shows the part of the fixed cost per run (inputs, the
-Dataset) apart.  The model's stepper refines the 1 ms samples into sub-steps of at most
-``max_step(V)`` (RK4 limit of the Hertz contact on the rail mass and of the creep damping
-at low speed, see models/vehicles/full.py): 0.5 ms at 220 km/h.
+Dataset) apart.  The model's stepper refines the 1 ms samples into RK3 sub-steps of at
+most ``model.stable_step(V)`` (stable on the Hertz contact mode of the wheels on the rails
+and the creep damping at low speed, see models/vehicles/full.py): 0.5 ms at 220 km/h.
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ def main() -> None:
     for length in (3000.0, 1000.0):
         t_run, ds = timed(lambda: run_on_track(model, track, 220 / 3.6, length), repeats=3)
         simulated = float(ds.time[-1])
-        print(f"track run {length:.0f} m at 220 km/h (Ts 1 ms, sub-steps of {step_ms:g} ms): {simulated:.1f} s simulated "
+        print(f"track run {length:.0f} m at 220 km/h (Ts 1 ms, {model.method.name} sub-steps of {step_ms:g} ms): {simulated:.1f} s simulated "
               f"in {t_run:.2f} s -> {simulated / t_run:.1f} x real time (target 50)")
 
 

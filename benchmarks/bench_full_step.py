@@ -1,32 +1,42 @@
-"""What 1 ms RK4 steps would buy the full model: its default 0.5 ms sub-steps against one
-step per 1 ms sample.
+"""How the full model steps: Kutta's RK3 in 0.5 ms sub-steps (its default) against RK4 in
+the same sub-steps and RK4 in one step per 1 ms sample.
 
-The step rule (``models.vehicles.full.max_step``) keeps |s h| <= 2 for the 405 Hz contact
-mode of the wheels on the rails (s = -380 +- 2540j 1/s), hence two sub-steps per sample.
-One 1 ms step (|s h| = 2.57) is still stable, but RK4 then damps that mode numerically:
-its amplification per step is 0.19 against the exact 0.68, so the dynamic wheel loads
-above about 100 Hz are not resolved.  Prints the real-time factors of both and the
-five-track mean improvements of the Tables 3 and 4 comparisons (about 4 minutes).
+The fastest mode at 220 km/h is the wheels on the rails through the Hertz stiffness (405 Hz
+on worn-0.40, s = -380 +- 2540j 1/s); the step rule (``CompiledModel.stable_step``) gives
+two sub-steps per 1 ms sample for both methods.  RK3 does three rhs evaluations per step,
+RK4 four; one 1 ms RK4 step (|s h| = 2.57) is still stable but damps the contact mode
+numerically far beyond its physical damping.  Prints (1)
+each method's amplification of that mode per step against the exact one, (2) the real-time
+factors and the five-track mean improvements of the Tables 3 and 4 comparisons and (3) the
+body acceleration of the Accelerating law at 300 % on worn-0.40, the most sensitive result
+(the law switches on the unfiltered bogie yaw acceleration, as in the paper): mean and
+standard error of the five track means of twenty runs (each track at four speeds one bit
+apart around 220 km/h, which near the critical speed is enough to give another run), and
+the scatter of a run, against RK4 at 1/6 ms; (4) how often Tracking at 100 % on 1:20, which
+is bistable at 220 km/h, hunts with either method (about 9 minutes).
 """
 from __future__ import annotations
 
 import numpy as np
 
-from _table_means import SPEED, compare
+from _table_means import SEEDS, SPEED, compare
 
+from analysis.evaluate import evaluate_run
+from analysis.simulate import run_on_track, synthesized_track
 from analysis.stability import system_matrices
-from models.vehicles.full import max_step
+from models.core.integrators import RK3, RK4
 from models.vehicles.locomotive import locomotive
 
 
-def rk4_amplification(z: complex) -> complex:
-    """RK4's growth factor per step for dx/dt = s x, z = s h."""
-    return 1 + z + z**2 / 2 + z**3 / 6 + z**4 / 24
+#: a run on 1:20 at 220 km/h either settles (H about 3.5 kN) or hunts (about 26 kN)
+HUNTING_H_KN = 15.0
 
 
-def with_rule(rule):
+def stepping(method, rule: bool):
+    """Set a model up to step with ``method``, with the step rule or one step per sample."""
     def set_up(model):
-        model.max_step = rule  # this model's rule only: the shared structure keeps its own
+        model.method = method
+        model.max_step = model.stable_step if rule else None  # this model's rule only
         return {}
     return set_up
 
@@ -35,13 +45,44 @@ def main() -> None:
     model = locomotive("full", contact="worn-0.40", jit=False)
     values = np.linalg.eigvals(system_matrices(model, u=model.inputs({"motion.V": SPEED}))[0])
     fastest = values[np.argmax(np.abs(values))]
-    for h in (0.5e-3, 1e-3):
-        print(f"fastest mode s = {fastest.real:.0f} {fastest.imag:+.0f}j 1/s, h = {h * 1e3:g} ms: |s h| = "
-              f"{abs(fastest * h):.2f}, RK4 amplification {abs(rk4_amplification(fastest * h)):.2f} per step, "
-              f"exact {abs(np.exp(fastest * h)):.2f}")
+    for method, h in ((RK4, 0.5e-3), (RK3, 0.5e-3), (RK4, 1e-3)):
+        z = fastest * h
+        print(f"(1) fastest mode s = {fastest.real:.0f} {fastest.imag:+.0f}j 1/s, {method.name} h = {h * 1e3:g} ms: "
+              f"|s h| = {abs(z):.2f}, amplification {abs(method.stability(z)[0]):.2f} per step and phase "
+              f"{np.angle(method.stability(z)[0]):.2f} rad, exact {abs(np.exp(z)):.2f} and {z.imag:.2f}")
+    print("(2)", end=" ")
     compare(lambda contact, strategy: locomotive("full", contact=contact, strategy=strategy),
-            {"0.5 ms": with_rule(max_step), "1 ms": with_rule(None)})
+            {"RK4 0.5 ms": stepping(RK4, True), "RK3 0.5 ms": stepping(RK3, True), "RK4 1 ms": stepping(RK4, False)})
+    tracks = [synthesized_track("erri-low", 3000.0, seed) for seed in SEEDS]
+    accelerating = locomotive("full", contact="worn-0.40", strategy="accelerating")
+    p = accelerating.params({"yaw_damper.level": 3.0})
+    print("(3) Accelerating 300 % on worn-0.40, max. moving r.m.s. of the body acceleration (m/s^2), 20 runs:")
+    for name, method, substeps in (("RK4 0.5 ms", RK4, 1), ("RK3 0.5 ms", RK3, 1), ("RK4 1/6 ms", RK4, 6)):
+        stepping(method, True)(accelerating)
+        values = np.array([[evaluate_run(run_on_track(accelerating, track, speed, 3000.0, p=p,
+                                                      substeps=substeps)).max_rms_body_acc
+                            for speed in speeds_one_bit_apart(1, 2)] for track in tracks])
+        track_means = values.mean(axis=1)
+        print(f"    {name}: {values.mean():.3f} +- {track_means.std(ddof=1) / np.sqrt(len(tracks)):.3f}, "
+              f"a run's scatter on its track {values.std(axis=1, ddof=1).mean():.3f}")
+    tracking = locomotive("full", contact="s1002-60e1-1:20", strategy="tracking")
+    print(f"(4) Tracking 100 % on 1:20, runs that hunt (max. moving r.m.s. of H above {HUNTING_H_KN:g} kN), "
+          "eight speeds per track:")
+    for name, method in (("RK4 0.5 ms", RK4), ("RK3 0.5 ms", RK3)):
+        stepping(method, True)(tracking)
+        hunts = [sum(evaluate_run(run_on_track(tracking, track, speed, 3000.0)).max_rms_H_kN > HUNTING_H_KN
+                     for speed in speeds_one_bit_apart(3, 4)) for track in tracks]
+        print(f"    {name}: {hunts} per track, {sum(hunts)} of {8 * len(tracks)}")
 
+
+def speeds_one_bit_apart(below: int, above: int) -> list[float]:
+    """SPEED and the ``below`` and ``above`` floating-point numbers next to it."""
+    speeds = [SPEED]
+    for _ in range(below):
+        speeds.insert(0, float(np.nextafter(speeds[0], 0.0)))
+    for _ in range(above):
+        speeds.append(float(np.nextafter(speeds[-1], 1e3)))
+    return speeds
 
 if __name__ == "__main__":
     main()

@@ -1,4 +1,6 @@
 """Compiled numerics: integration accuracy and order, Jacobians, modes, state space."""
+import math
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -6,6 +8,7 @@ import pytest
 from analysis import linear
 from analysis.simulate import SimulationError, simulate, simulate_cvodes
 from models.core import Component, Equations, System
+from models.core.integrators import FASTEST_MODE_ANGLE, RK3, RK4, method as integration_method
 from models.vehicles.examples import mass_chain
 
 M, K, C = 10.0, 1000.0, 2.0
@@ -35,16 +38,44 @@ def test_cvodes_reference_matches_the_analytic_solution():
     assert np.max(np.abs(ds["m1.y"].values - analytic_free_decay(ds.time.values, 0.01))) < 1e-8
 
 
-def test_rk4_global_error_is_fourth_order():
+@pytest.mark.parametrize("method", [RK4, RK3])
+def test_global_error_has_the_methods_order(method):
     model = oscillator()
+    model.method = method
     x0 = model.states({"m1.y": 0.01})
     errors = []
     for h in (8e-3, 4e-3, 2e-3):
         ds = simulate(model, 1.0, h, x0=x0)
+        assert ds.attrs["integrator"] == method.name
         t_end = ds.time.values[-1]
         errors.append(abs(ds["m1.y"].values[-1] - analytic_free_decay(t_end, 0.01)))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-    assert np.all((orders > 3.8) & (orders < 4.3)), orders
+    assert np.all((orders > method.order - 0.2) & (orders < method.order + 0.3)), orders
+
+
+@pytest.mark.parametrize("method", [RK4, RK3])
+def test_stability_function_is_the_truncated_exponential(method):
+    """An explicit method of s = p <= 4 stages and order p has R(z) = sum_{k<=p} z^k / k!."""
+    z = np.array([0.3, -2.0, 1.5j, -0.4 + 2.2j])
+    series = sum(z**k / math.factorial(k) for k in range(method.order + 1))
+    np.testing.assert_allclose(method.stability(z), series, rtol=1e-13)
+
+
+@pytest.mark.parametrize("method", [RK4, RK3])
+def test_safe_step_is_stable_with_margin_on_the_fastest_modes(method):
+    """|R(z)| < 1 up to 1.3 safe_z on every ray from FASTEST_MODE_ANGLE (the Hertz contact
+    mode) to the negative real axis, and the margin is not wasteful (some ray ends below
+    1.5 safe_z)."""
+    angles = np.linspace(FASTEST_MODE_ANGLE, np.pi, 60)
+    radii = np.linspace(0.01, 1.3, 200) * method.safe_z
+    z = radii[None, :] * np.exp(1j * angles)[:, None]
+    assert np.abs(method.stability(z.ravel())).max() < 1
+    assert np.abs(method.stability(1.5 * method.safe_z * np.exp(1j * angles))).max() > 1
+
+
+def test_unknown_integration_method_names_the_choices():
+    with pytest.raises(ValueError, match="'rk5'.*rk3.*rk4"):
+        integration_method("rk5")
 
 
 def test_two_mass_chain_eigenfrequencies_are_analytic():
@@ -220,3 +251,16 @@ def test_inputs_are_held_over_each_sample():
     ds = simulate(model, 0.01, 1e-3, inputs={"mass.F": lambda t: np.floor(t / 1e-3 + 0.5)})
     k = np.arange(10)
     assert ds["mass.v"].values == pytest.approx(np.concatenate([[0], np.cumsum(k[:-1])]) * 1e-3 / 2.0)
+
+
+
+def test_a_model_declares_its_integration_method():
+    """The system option ``method`` chooses the compiled step's method (default RK4); an
+    unknown one fails at compilation, naming it."""
+    system = mass_chain(1, mass=M, k=K, c=C)
+    assert system.flatten().compile().method is RK4
+    system.options["method"] = "rk3"
+    assert system.flatten().compile().method is RK3
+    system.options["method"] = "euler"
+    with pytest.raises(ValueError, match="'euler'"):
+        system.flatten().compile()

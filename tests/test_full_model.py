@@ -12,7 +12,8 @@ from analysis.stability import linear_critical_speed, system_matrices
 from models.components.bodies import GRAVITY
 from models.contact.hertz import hertz_approach
 from models.contact.hertz import STEEL_E, STEEL_NU
-from models.vehicles.full import MECHANICAL_DOF, max_step
+from models.core.integrators import FASTEST_MODE_ANGLE, RK3, RK4
+from models.vehicles.full import MECHANICAL_DOF, fastest_rate
 from models.vehicles.locomotive import locomotive
 
 M_BODY, M_FRAME, M_WS = 57990.0, 10265.0, 2870.0
@@ -135,19 +136,31 @@ def test_vertical_natural_frequencies(full):
     assert 1.0 < hand["carbody.z"] / (2 * math.pi) < 1.6  # plausible for a locomotive body
 
 
-def test_fastest_mode_within_the_step():
-    """RK4 is stable for |s h| < 2.8: the fastest eigenvalue times the model's longest
-    sub-step at that speed stays at or below 2 (50 km/h, the lowest speed of ramp-downs, and
-    220 km/h); the stepper refines 1 ms samples into three sub-steps at 50 km/h (or when the
-    run does not say its speed) and two from about 76 km/h up, and keeps finer ones."""
-    model = locomotive("full", contact="worn-0.40", jit=False)
+@pytest.mark.parametrize("contact, creep_law", [("worn-0.40", "polach"), ("s1002-60e1-1:40", "kalker")])
+def test_fastest_modes_are_where_the_step_rule_puts_them(contact, creep_law):
+    """The step rule assumes the fastest eigenvalues within |s| <= fastest_rate(V) and no
+    closer to the imaginary axis than FASTEST_MODE_ANGLE (the Hertz contact mode on 1:40);
+    both hold at 50 (the lowest speed of ramp-downs), 80, 120 and 220 km/h, and on the
+    fastest preset (1:40 with Kalker) the rate is not wasteful.  The model integrates with
+    RK3: 1 ms samples get five sub-steps at 50 km/h (or when the run does not say its
+    speed), four at 70 and 80 km/h and two at 220 km/h; finer ones are kept, and RK4 asks
+    for its own."""
+    model = locomotive("full", contact=contact, creep_law=creep_law, jit=False)
     for V in (50 / 3.6, 80 / 3.6, 120 / 3.6, 220 / 3.6):
         values, _ = _modes(model, V)
-        assert np.abs(values).max() * max_step(V) <= 2.0
-    assert model.flat.options["max_step"] is max_step
-    assert [model.substeps(1e-3, 1, V) for V in (None, 50 / 3.6, 70 / 3.6, 80 / 3.6, 220 / 3.6)] == [3, 3, 3, 2, 2]
+        rate = fastest_rate(V)
+        assert np.abs(values).max() <= rate
+        if creep_law == "kalker":
+            assert np.abs(values).max() >= 0.96 * rate
+        fast = values[np.abs(values) > 0.5 * rate]
+        assert np.abs(np.angle(fast)).min() >= FASTEST_MODE_ANGLE - 1e-3
+    assert model.method is RK3 and model.flat.options["fastest_rate"] is fastest_rate
+    assert [model.substeps(1e-3, 1, V) for V in (None, 50 / 3.6, 70 / 3.6, 80 / 3.6, 220 / 3.6)] == [5, 5, 4, 4, 2]
     assert model.substeps(1e-3, 4, 220 / 3.6) == 4
-    assert model.stepper(1e-3, 1, 10) is model.stepper(1e-3, 3, 10)
+    assert model.stepper(1e-3, 1, 10) is model.stepper(1e-3, 2, 10)
+    model.method = RK4
+    assert [model.substeps(1e-3, 1, V) for V in (None, 80 / 3.6, 220 / 3.6)] == [4, 3, 2]
+    assert locomotive("full", contact=contact, jit=False, integrator="rk4").method is RK4
 
 
 def test_yawed_wheelset_loads_as_the_elastic_contact_in_quasi_static_balance():
@@ -208,18 +221,27 @@ def test_track_run_loads_vary():
 
 
 @pytest.mark.slow
-def test_half_millisecond_substeps_are_accurate_at_220_kmh():
-    """The sub-step max_step gives at 220 km/h (0.5 ms) against a three times finer one:
-    the r.m.s. of H and of the body acceleration of a track run agree to 1e-3."""
+@pytest.mark.parametrize("method", [RK4, RK3])
+def test_half_millisecond_substeps_are_accurate_at_220_kmh(method):
+    """The sub-steps the rule gives at 220 km/h (0.5 ms) against RK4 at 1/6 ms: the r.m.s.
+    of H and of the body acceleration of a Full-on track run agree to 1e-3 with either
+    method (measured 1.4e-4 and 3e-5 with RK4, 4.7e-4 and 8e-5 with RK3), and the wheel
+    loads' standard deviation to 2 % (RK4 0.2 %; RK3 1.1 %: it damps the 405 Hz contact
+    mode more than it is)."""
     from analysis.simulate import run_on_track, synthesized_track
     model = locomotive("full", contact="s1002-60e1-1:40")
     track = synthesized_track("erri-low", 300.0, 1)
+    model.method = method
     coarse = run_on_track(model, track, 220 / 3.6, 300.0)
+    model.method = RK4
     fine = run_on_track(model, track, 220 / 3.6, 300.0, substeps=6)
-    assert coarse.attrs["substeps"] == 2 and fine.attrs["substeps"] == 6
+    assert (coarse.attrs["integrator"], coarse.attrs["substeps"]) == (method.name, 2)
+    assert (fine.attrs["integrator"], fine.attrs["substeps"]) == ("rk4", 6)
     for name in ("H", "body_acc_cab"):
         rms = [float(np.sqrt((ds[name].values ** 2).mean())) for ds in (coarse, fine)]
         assert rms[0] == pytest.approx(rms[1], rel=1e-3), name
+    spread = [float(ds["front_bogie.ws1.Q_left"].std()) for ds in (coarse, fine)]
+    assert spread[0] == pytest.approx(spread[1], rel=0.02)
 
 
 def test_unstable_band_at_high_conicity_matches_once_the_series_compliances_are_stiff():

@@ -377,7 +377,7 @@ def test_free_spin_rolls_at_the_mean_radius():
 
 def test_a_ramp_refines_its_step_only_where_its_speed_needs_it():
     """250 -> 80 km/h at 2 m/s^2 over a 5 mm pulse: each 4 s chunk takes the RK4 sub-steps of
-    its own lowest speed (models.vehicles.locomotive.max_step: one above 117 km/h, two at
+    its own lowest speed (models.vehicles.locomotive.fastest_rate: one above 117 km/h, two at
     80 km/h), and the run agrees with one at four sub-steps throughout (wheelset y within
     1e-3 of its peak; measured 2e-4)."""
     from analysis.simulate import SpeedProfile, run_on_track, simulate, track_inputs
@@ -387,7 +387,7 @@ def test_a_ramp_refines_its_step_only_where_its_speed_needs_it():
     profile = SpeedProfile(250 / 3.6, deceleration=2.0, v_end=80 / 3.6)
     track = lateral_pulse(5e-3, at=20.0, length=1500.0)
     ds = run_on_track(model, track, profile, 1000.0)
-    steps = {key[2] for key in model.kernel.functions if key[0] == "step" and key[1] == 1e-3}
+    steps = {key[3] for key in model.kernel.functions if key[:3] == ("step", "rk4", 1e-3)}
     assert ds.attrs["substeps"] == 2 and {1, 2} <= steps
     fine = simulate(model, float(ds.time[-1]) + 1e-3, 1e-3, 4, inputs=track_inputs(model, track, profile),
                     decimate=2, outputs=[])
@@ -398,20 +398,21 @@ def test_a_ramp_refines_its_step_only_where_its_speed_needs_it():
 @pytest.mark.parametrize("contact, creep_law", [("s1002-60e1-1:40", "kalker"), ("worn-0.40", "polach"),
                                                 ("s1002-60e1-1:20", "polach"), ("cone-0.15", "kalker")])
 def test_fastest_mode_within_the_step(contact, creep_law):
-    """RK4 is stable for |s h| < 2.8: the lateral model's fastest eigenvalue (a wheelset's free
-    spin on its longitudinal creep, |s| ~ 1 / V) times max_step(V) stays at or below 2 from 50
-    to 220 km/h on every contact; on the stiffest (1:40, Kalker) the rule is not wasteful
-    (|s h| >= 1.8), and 1 ms samples take one sub-step from about 117 km/h up."""
+    """The lateral model's fastest eigenvalue (a wheelset's free spin on its longitudinal
+    creep, real, |s| ~ 1 / V) stays within fastest_rate(V) from 50 to 220 km/h on every
+    contact, so that RK4's sub-step h = 2 / fastest_rate keeps |s h| <= 2 (stable to 2.79);
+    on the stiffest (1:40, Kalker) the rate is not wasteful (|s| >= 0.9 of it), and 1 ms
+    samples take one sub-step from about 117 km/h up."""
     from analysis.stability import system_matrices
-    from models.vehicles.locomotive import max_step
+    from models.vehicles.locomotive import fastest_rate
 
     model = locomotive(contact=contact, creep_law=creep_law, jit=False)
     speeds = np.array([50.0, 80.0, 120.0, 220.0]) / 3.6
     A = system_matrices(model, u=np.vstack([model.inputs({"motion.V": v}) for v in speeds]).T)
-    sh = np.array([np.abs(np.linalg.eigvals(a)).max() * max_step(v) for a, v in zip(A, speeds)])
-    assert sh.max() <= 2.0
+    share = np.array([np.abs(np.linalg.eigvals(a)).max() / fastest_rate(v) for a, v in zip(A, speeds)])
+    assert share.max() <= 1.0
     if contact == "s1002-60e1-1:40":
-        assert sh.min() >= 1.8
+        assert share.min() >= 0.9
     assert [model.substeps(1e-3, 1, v / 3.6) for v in (50.0, 100.0, 120.0, 220.0)] == [3, 2, 1, 1]
 
 

@@ -48,13 +48,14 @@ def add_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
                         help="damper time constant tau63 in ms (default 0: no lag)")
     parser.add_argument("--fidelity", default="lateral", choices=sorted(FIDELITY_DOFS), help="model fidelity")
     parser.add_argument("--sample-ms", type=float, default=1.0,
-                        help="controller sample period = RK4 step in ms (default 1; runs only)")
+                        help="controller sample period in ms, divided into sub-steps by the model's step rule "
+                             "(default 1; runs only)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="overrides",
                         help="override a model parameter in SI (e.g. primary.k_y=4e6); repeatable")
 
 
 def sample_period(args: argparse.Namespace) -> float:
-    """The controller sample period (s) from --sample-ms; also the RK4 step."""
+    """The controller sample period (s) from --sample-ms."""
     if not (args.sample_ms > 0 and math.isfinite(args.sample_ms)):
         raise ValueError(f"--sample-ms must be a positive number of milliseconds, got {args.sample_ms}")
     return args.sample_ms * 1e-3

@@ -17,7 +17,7 @@ import numpy as np
 
 from . import codegen
 from .flat import FlatModel
-from .integrators import sampled_step
+from .integrators import method as integration_method, sampled_step
 
 
 ARGS = ["x", "z", "u", "p"]
@@ -71,10 +71,13 @@ class CompiledModel:
         self.kernel = _KERNELS[key]
         self.jit = jit
         self.f, self.g, self.h = self.kernel.f, self.kernel.g, self.kernel.h
-        #: the longest stable RK4 sub-step the model declares (its option ``max_step``, see
-        #: :meth:`substeps`); this model's own, so that setting it (None: no rule) leaves the
-        #: shared flat model and every other model of its structure alone
-        self.max_step = flat.options.get("max_step")
+        #: the integration method (the model's option ``method``, default RK4)
+        self.method = integration_method(flat.options.get("method", "rk4"))
+        #: the step rule (see :meth:`substeps`): :meth:`stable_step` if the model declares its
+        #: fastest eigenvalue magnitude (option ``fastest_rate``); this model's own, so that
+        #: setting it (None: no rule) leaves the shared flat model and every other model of
+        #: its structure alone
+        self.max_step = self.stable_step if flat.options.get("fastest_rate") else None
 
     # -- names and vectors ------------------------------------------------------------------
     x_names = property(lambda self: self.flat.names("x"))
@@ -162,10 +165,16 @@ class CompiledModel:
         return tuple(np.asarray(m) for m in self.jacobians(*self._args(x, z, u, p)))
 
     # -- time stepping -------------------------------------------------------------------------
+    def stable_step(self, min_speed: float | None = None) -> float:
+        """The longest stable sub-step (s) for a run whose speed stays above ``min_speed``
+        (m/s; None: the model's worst case): h = safe_z / |s|, the method's safe |s h| over
+        the fastest eigenvalue magnitude the model declares (option ``fastest_rate``, 1/s)."""
+        return self.method.safe_z / self.flat.options["fastest_rate"](min_speed)
+
     def substeps(self, Ts: float, substeps: int = 1, min_speed: float | None = None) -> int:
-        """The RK4 sub-steps per sample period: ``substeps``, or more if the model declares
-        its longest stable step (:attr:`max_step`: seconds, or a function of the run's
-        lowest speed ``min_speed`` in m/s, None for the model's worst case)."""
+        """The sub-steps per sample period: ``substeps``, or more if the model has a longest
+        stable step (:attr:`max_step`: seconds, or a function of the run's lowest speed
+        ``min_speed`` in m/s, None for the model's worst case)."""
         rule = self.max_step
         if not rule:
             return int(substeps)
@@ -180,14 +189,14 @@ class CompiledModel:
         first stage (one Function whatever is recorded: the states never depend on it).
         With ``jit``: native code with a C loop over the samples, any n; on the virtual
         machine: the step mapped (``mapaccum``) over n = ``chunk`` samples.  Sub-steps:
-        :meth:`substeps`."""
+        :meth:`substeps` of :attr:`method`."""
         substeps = self.substeps(Ts, substeps, min_speed)
         native = self.native
-        key = ("step", float(Ts), int(substeps)) + (() if native else (int(chunk),))
+        key = ("step", self.method.name, float(Ts), int(substeps)) + (() if native else (int(chunk),))
         functions = self.kernel.functions
         if key not in functions:
             step = sampled_step(self.f, self.g, self.nx, self.nz, self.nu, self.np, Ts, substeps,
-                                name=f"{_cname(self.name)}_step", outputs=self.h)
+                                name=f"{_cname(self.name)}_step", outputs=self.h, method=self.method)
             if native:
                 functions[key] = self._native(step, codegen.jit_stepper)
             else:

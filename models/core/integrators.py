@@ -1,33 +1,110 @@
 """Fixed-step integration of the flat model's ODE, built as CasADi Functions.
 
-Classical Runge-Kutta (RK4), global error O(h^4) (Hairer, Norsett & Wanner,
-Solving ODEs I, sec. II.1).  One call of :func:`sampled_step` advances one
-controller sample period ``Ts`` in ``n`` RK4 sub-steps; the discrete states are
+Explicit Runge-Kutta methods from their Butcher tableaux (Hairer, Norsett & Wanner,
+Solving ODEs I, sec. II.1): classical RK4 (order 4) and Kutta's RK3 (order 3, three
+evaluations of the rhs per step instead of four).  One call of :func:`sampled_step`
+advances one controller sample period ``Ts`` in ``n`` sub-steps; the discrete states are
 updated first, at the sample instant, and held (zero-order hold) with the inputs:
 
     z_k+  = g(x_k, z_k, u_k, p)
-    x_k+1 = RK4^n(x_k; z_k+, u_k, p, h = Ts / n)
+    x_k+1 = RK^n(x_k; z_k+, u_k, p, h = Ts / n)
 
-and, in the same Function (its expressions shared with the first RK4 stage), the
-outputs y_k = h(x_k, z_k+, u_k, p): computed at every sample, stored by the stepping
-loop at the recorded ones.
+and, in the same Function (its expressions shared with the first stage), the outputs
+y_k = h(x_k, z_k+, u_k, p): computed at every sample, stored by the stepping loop at the
+recorded ones.
+
+Stability.  On dx/dt = s x a step multiplies x by the stability function
+R(z) = 1 + z b^T (I - z A)^-1 1, z = s h; the step is stable where |R(z)| <= 1.  A model
+declares its fastest eigenvalue magnitude |s| (option ``fastest_rate``) and a method its
+``safe_z``: the sub-step is h = safe_z / |s| (:meth:`models.core.CompiledModel.stable_step`).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
+import numpy as np
+
+#: the least damped direction of the models' fastest eigenvalues (rad from the positive real
+#: axis): the full model's Hertz contact mode on s1002-60e1-1:40, s = -378 + 3090j (damping
+#: ratio 0.121, the least of the contact presets); the other fastest modes (creep damping,
+#: the free spin) are real
+FASTEST_MODE_ANGLE = float(np.angle(-378 + 3090j))
 
 
-def rk4(f: ca.Function, x, args: list, h) -> ca.SX:
-    """One RK4 step of dx/dt = f(x, *args)."""
-    k1 = f(x, *args)
-    k2 = f(x + h / 2 * k1, *args)
-    k3 = f(x + h / 2 * k2, *args)
-    k4 = f(x + h * k3, *args)
-    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+@dataclass(frozen=True)
+class ExplicitRK:
+    """An explicit Runge-Kutta method: stage i evaluates the rhs at
+    x + h sum_j a_ij k_j, the step is x + h sum_i b_i k_i.  Rows of ``a`` and ``b`` are
+    (denominator, integer weights), so that the expressions carry exact constants.  The
+    nodes c_i are not needed: within a sample the rhs does not depend on time (inputs held).
+
+    ``safe_z``: |s h| up to which the step is stable, with a margin of at least 1.3,
+    for every eigenvalue between FASTEST_MODE_ANGLE and the negative real axis (a test
+    checks it against the stability function)."""
+
+    name: str
+    order: int
+    a: tuple[tuple[int, tuple[int, ...]], ...]
+    b: tuple[int, tuple[int, ...]]
+    safe_z: float
+
+    def step(self, f: ca.Function, x, args: list, h: float):
+        """One step of dx/dt = f(x, *args)."""
+        k = [f(x, *args)]
+        for row in self.a:
+            k.append(f(x + _combination(row, k, h), *args))
+        return x + _combination(self.b, k, h)
+
+    def matrices(self) -> tuple[np.ndarray, np.ndarray]:
+        """The tableau (A, b) as floats."""
+        s = len(self.a) + 1
+        A = np.zeros((s, s))
+        for i, (den, weights) in enumerate(self.a, start=1):
+            A[i, :len(weights)] = np.array(weights) / den
+        den, weights = self.b
+        return A, np.array(weights) / den
+
+    def stability(self, z) -> np.ndarray:
+        """R(z) = 1 + z b^T (I - z A)^-1 1 at the points z."""
+        A, b = self.matrices()
+        z = np.atleast_1d(np.asarray(z, dtype=complex))
+        one = np.ones(len(b))
+        return np.array([1 + zi * b @ np.linalg.solve(np.eye(len(b)) - zi * A, one) for zi in z])
+
+
+def _combination(row: tuple[int, tuple[int, ...]], k: list, h: float):
+    """(h / den) sum_j w_j k_j, the zero weights left out and the unit ones not multiplied."""
+    den, weights = row
+    total = None
+    for w, kj in zip(weights, k):
+        if w:
+            term = kj if w == 1 else w * kj
+            total = term if total is None else total + term
+    return h / den * total
+
+
+#: classical Runge-Kutta: a21 = a32 = 1/2, a43 = 1, b = (1, 2, 2, 1) / 6; stable to |z| = 2.79
+#: on the negative real axis, 2.96 at FASTEST_MODE_ANGLE and no less than 2.62 between them
+RK4 = ExplicitRK("rk4", 4, ((2, (1,)), (2, (0, 1)), (1, (0, 0, 1))), (6, (1, 2, 2, 1)), safe_z=2.0)
+#: Kutta's third-order method: a21 = 1/2, a31 = -1, a32 = 2, b = (1, 4, 1) / 6; stable to
+#: |z| = 2.51 on the negative real axis and 2.21 at FASTEST_MODE_ANGLE, the least between them
+#: (sqrt(3) on the imaginary axis, which no model's fastest mode is near)
+RK3 = ExplicitRK("rk3", 3, ((2, (1,)), (1, (-1, 2))), (6, (1, 4, 1)), safe_z=1.6)
+METHODS = {method.name: method for method in (RK4, RK3)}
+
+
+def method(name: str) -> ExplicitRK:
+    """The integration method called ``name``."""
+    try:
+        return METHODS[name]
+    except KeyError:
+        raise ValueError(f"unknown integration method {name!r}; choose from {sorted(METHODS)}") from None
 
 
 def sampled_step(f: ca.Function, g: ca.Function, nx: int, nz: int, nu: int, np_: int,
-                 Ts: float, n: int, name: str = "sample_step", outputs: ca.Function | None = None) -> ca.Function:
+                 Ts: float, n: int, name: str = "sample_step", outputs: ca.Function | None = None,
+                 method: ExplicitRK = RK4) -> ca.Function:
     """The step over one sample period as a Function (xz, u, p) -> (xz_next, y).
 
     ``xz`` stacks continuous and discrete states so that ``mapaccum`` can carry both; the
@@ -45,7 +122,7 @@ def sampled_step(f: ca.Function, g: ca.Function, nx: int, nz: int, nu: int, np_:
     h = Ts / n
     x_next = x
     for _ in range(n):
-        x_next = rk4(f, x_next, [z_next, u, p], h)
+        x_next = method.step(f, x_next, [z_next, u, p], h)
     y = outputs(x, z_next, u, p) if outputs is not None else ca.SX(0, 1)
     return ca.Function(name, [xz, u, p], [ca.vertcat(x_next, z_next), y],
                        ["xz", "u", "p"], ["xz_next", "y"], {"cse": True})

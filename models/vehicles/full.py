@@ -40,16 +40,24 @@ reference position (x = 0) is the static equilibrium on ideal track at every spe
 which the eigenvalue analysis and the track runs start from.
 
 Time step.  The fastest modes are the wheels on the rails through the Hertz stiffness
-(about 405 Hz, s = -380 +- 2540j 1/s on worn-0.40 and 1:20, at every speed) and, at low
-speed, the creep damping between wheel and rail and of the wheelset spin (real
-eigenvalues ~ 1/V: -5900 1/s at 50 km/h, -2600 1/s at 120 km/h).  Classical RK4 is
-stable for |s h| up to about 2.8; :func:`max_step` keeps |s h| <= 2 at the lowest speed
-of a run (model option ``max_step``), and the compiled step never takes sub-steps longer
-than that (:meth:`models.core.CompiledModel.stepper` refines the ``substeps`` it is asked
-for), so that every analysis runs unchanged with its sample period: 1 ms samples get
-three sub-steps below about 76 km/h and two above (at 220 km/h, 0.5 ms sub-steps change
-the r.m.s. of H and of the body acceleration by less than 1e-3 against 1/6 ms: a slow
-test in tests/test_full_model.py).  The assembly (car body, bogies, secondary stage) is the lateral model's
+(about 405 Hz, s = -380 +- 2540j 1/s, on worn-0.40 and 1:20; 490 Hz, -378 +- 3090j, on the
+near-conformal 1:40, at every speed) and, at low speed, the creep damping between wheel and
+rail and of the wheelset spin (real eigenvalues ~ 1/V: on worn-0.40 -5900 1/s at 50 km/h
+and -2600 at 120 km/h, on 1:40 with Kalker, the fastest, -7600 and -3300), bounded by
+:func:`fastest_rate` on every preset.  The model integrates with Kutta's RK3 (:data:`METHOD`:
+three rhs evaluations per step against RK4's four), whose sub-step |s h| <= 1.6 is stable
+with a margin of 1.38 on both (:mod:`models.core.integrators`): 1 ms samples get two
+sub-steps above about 127 km/h, three above 82 km/h, four above 61 km/h and five below, and
+every analysis runs unchanged with its sample period.  At 220 km/h, 0.5 ms RK3 steps keep
+the r.m.s. of H and of the body acceleration of a track run within 1e-3 of 1/6 ms RK4 steps
+(a slow test in tests/test_full_model.py), give the five-track means of Tables 3 and 4
+within 1.7 points of 0.5 ms RK4 steps (a single run's H within 0.05 % median) and the
+Accelerating law's body acceleration, the most sensitive result, within its scatter
+(benchmarks/bench_full_step.py).  What RK3 resolves less well is the contact mode itself:
+it damps it by 0.73 per step against the exact 0.83 (RK4: 0.82), its frequency 5 % high, so
+the wheel loads' content above about 200 Hz is smoothed (their standard deviation on a run
+1 % lower); ``locomotive("full", integrator="rk4")`` keeps RK4, 1.25 x slower, for such
+studies.  The assembly (car body, bogies, secondary stage) is the lateral model's
 (:func:`models.vehicles.locomotive.assemble`); :func:`running_gear` is what differs.
 """
 from __future__ import annotations
@@ -72,17 +80,20 @@ FULL_DOFS = lateral.FIDELITY_DOFS["full"]
 MECHANICAL_DOF = 58
 #: sections of full.toml that become tunable parameters
 FULL_SECTIONS = ("axlebox", "rail", "wheel_rail", "drive")
-#: the fastest eigenvalues (1/s): the Hertz contact mode, and the creep damping fitted as
-#: CREEP_OFFSET + CREEP_RATE CREEP_SPEED / V (module docstring: 5890, 3771 and 2585 1/s at 50, 80
-#: and 120 km/h; the fit gives 5950, 3831 and 2654)
-CONTACT_RATE, CREEP_OFFSET, CREEP_RATE, CREEP_SPEED = 2600.0, 300.0, 5650.0, 50 * KMH
+#: the fastest eigenvalues (1/s): the Hertz contact mode, and the creep damping bounded by
+#: CREEP_OFFSET + CREEP_RATE CREEP_SPEED / V (module docstring; on 1:40 with Kalker, the
+#: fastest preset, 7596, 4844, 3310 and 1904 1/s at 50, 80, 120 and 220 km/h, the bound
+#: 7650, 4894, 3362 and 1970, and 3113 for the contact mode on every speed)
+CONTACT_RATE, CREEP_OFFSET, CREEP_RATE, CREEP_SPEED = 3150.0, 300.0, 7350.0, 50 * KMH
+#: the full model's integration method (module docstring, Time step)
+METHOD = "rk3"
 
 
-def max_step(min_speed: float | None = None) -> float:
-    """The longest RK4 sub-step (s) for a run whose speed stays above ``min_speed`` (m/s):
-    h = 2 / max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE CREEP_SPEED / V), so |s h| <= 2 for
-    the fastest modes (module docstring).  None: the lowest speed of the analyses, 50 km/h."""
-    return 2.0 / max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE * CREEP_SPEED / lateral.run_speed(min_speed))
+def fastest_rate(min_speed: float | None = None) -> float:
+    """The largest eigenvalue magnitude |s| (1/s) for a run whose speed stays above
+    ``min_speed`` (m/s; None: the lowest speed of the analyses, 50 km/h):
+    max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE CREEP_SPEED / V) (module docstring)."""
+    return max(CONTACT_RATE, CREEP_OFFSET + CREEP_RATE * CREEP_SPEED / lateral.run_speed(min_speed))
 
 
 def parameter_entries(overrides: Mapping[str, float] | None = None) -> dict[str, Entry]:

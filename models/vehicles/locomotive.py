@@ -12,9 +12,10 @@ lateral bump stops and two MR yaw dampers 2.78 m apart.
 Fidelity "lateral": body and frames y, roll, yaw; wheelsets y, spin perturbation (pitch) and
 yaw (their roll and height follow the contact geometry).  Time step: the fastest mode is
 each wheelset's free spin damped by the longitudinal creep forces, |s| ~ 1 / V
-(:func:`max_step`): a 1 ms sample is one RK4 step above about 117 km/h, two or three below.  Adding DoF later means choosing DoF: the components and
-connections do not change.  Wheelsets are numbered from the front: ws1, ws2 in
-``front_bogie``, ws3, ws4 in ``rear_bogie``.  Positions x forward from the body centre.
+(:func:`fastest_rate`): a 1 ms sample is one RK4 step above about 117 km/h, two or three
+below.  Adding DoF later means choosing DoF: the components and connections do not change.
+Wheelsets are numbered from the front: ws1, ws2 in ``front_bogie``, ws3, ws4 in
+``rear_bogie``.  Positions x forward from the body centre.
 """
 from __future__ import annotations
 
@@ -32,6 +33,7 @@ from models.components.wheelset import MIN_SPEED, Wheelset
 from models.contact.polach import PolachParams
 from models.contact.presets import contact_table
 from models.core import System
+from models.core.integrators import method as integration_method
 from models.data import Entry, load
 
 FIDELITY_DOFS = {
@@ -56,11 +58,11 @@ def run_speed(min_speed: float | None) -> float:
     return LOWEST_SPEED if min_speed is None else max(float(min_speed), MIN_SPEED)
 
 
-def max_step(min_speed: float | None = None) -> float:
-    """The longest RK4 sub-step (s) of the lateral model for a run whose speed stays above
-    ``min_speed`` (m/s; None: 50 km/h): h = 2 V / SPIN_CREEP_RATE, so |s h| <= 2 (RK4 is stable
-    to 2.8 on the real axis)."""
-    return 2.0 * run_speed(min_speed) / SPIN_CREEP_RATE
+def fastest_rate(min_speed: float | None = None) -> float:
+    """The largest eigenvalue magnitude |s| (1/s, real) of the lateral model for a run whose
+    speed stays above ``min_speed`` (m/s; None: 50 km/h): SPIN_CREEP_RATE / V; with RK4's
+    safe |s h| of 2 the sub-step is h = 2 V / SPIN_CREEP_RATE."""
+    return SPIN_CREEP_RATE / run_speed(min_speed)
 
 
 def parameter_entries(overrides: Mapping[str, float] | None = None) -> dict[str, Entry]:
@@ -98,7 +100,8 @@ def apply_overrides(entries: dict[str, Entry], overrides: Mapping[str, float] | 
 
 def locomotive(fidelity: str = "lateral", contact: str = "worn-0.40", creep_law: str = "polach",
                strategy: str = "full-on", force_level: float = 1.0, tau63: float = 0.0,
-               overrides: Mapping[str, float] | None = None, yaw_damper: str = "mr", jit: bool = True):
+               overrides: Mapping[str, float] | None = None, yaw_damper: str = "mr", jit: bool = True,
+               integrator: str | None = None):
     """The compiled locomotive.
 
     Structural choices (rebuild, cached): ``fidelity`` ("lateral", or "full": the 58-DoF
@@ -110,7 +113,10 @@ def locomotive(fidelity: str = "lateral", contact: str = "worn-0.40", creep_law:
     ``level * c_viscous``, for linear cross-checks).  Values (defaults of the tunable
     parameters, no recompilation: the same structure shares one compiled kernel):
     ``force_level`` (1 = 100 %), ``tau63`` (s) and any ``overrides`` by name
-    (``{"primary.k_y": 4e6}``); ``geometry.*`` overrides are structural."""
+    (``{"primary.k_y": 4e6}``); ``geometry.*`` overrides are structural.  ``integrator``:
+    "rk4" or "rk3" (:mod:`models.core.integrators`; None: the fidelity's own, the model
+    option ``method``: RK4 for the lateral model, RK3 for the full one), the compiled step's
+    method, not the structure."""
     if fidelity not in FIDELITY_DOFS:
         raise ValueError(f"unknown fidelity {fidelity!r}; choose from {sorted(FIDELITY_DOFS)}")
     if tau63 < 0:
@@ -124,7 +130,10 @@ def locomotive(fidelity: str = "lateral", contact: str = "worn-0.40", creep_law:
     if tau63 > 0:
         values["yaw_damper.tau63"] = tau63
     flat = _flat(fidelity, contact, creep_law, strategy, tau63 > 0, yaw_damper, tuple(sorted(geometry.items())))
-    return flat.compile(jit=jit, defaults=values)
+    model = flat.compile(jit=jit, defaults=values)
+    if integrator is not None:
+        model.method = integration_method(integrator)
+    return model
 
 
 @lru_cache(maxsize=32)
@@ -147,15 +156,17 @@ def build(fidelity: str = "lateral", contact: str = "worn-0.40", creep_law: str 
     if fidelity == "full":
         from models.vehicles import full
         return assemble("full", contact, creep_law, strategy, lag, yaw_damper, full.parameter_entries(overrides),
-                        TUNABLE_SECTIONS + full.FULL_SECTIONS, full.running_gear, max_step=full.max_step)
+                        TUNABLE_SECTIONS + full.FULL_SECTIONS, full.running_gear, fastest_rate=full.fastest_rate,
+                        method=full.METHOD)
     if fidelity not in FIDELITY_DOFS:
         raise ValueError(f"unknown fidelity {fidelity!r}; choose from {sorted(FIDELITY_DOFS)}")
     return assemble(fidelity, contact, creep_law, strategy, lag, yaw_damper, parameter_entries(overrides),
-                    TUNABLE_SECTIONS, lateral_running_gear, max_step=max_step)
+                    TUNABLE_SECTIONS, lateral_running_gear, fastest_rate=fastest_rate)
 
 
 def assemble(fidelity: str, contact: str, creep_law: str, strategy: str, lag: bool, yaw_damper: str,
-             entries: dict[str, Entry], sections: tuple[str, ...], running_gear, max_step=None) -> System:
+             entries: dict[str, Entry], sections: tuple[str, ...], running_gear, fastest_rate=None,
+             method: str = "rk4") -> System:
     """Car body, two bogies and their secondary suspension; ``running_gear(...)`` adds one
     wheelset with what joins it to its bogie frame (and, in the full model, its rails)."""
     if yaw_damper not in YAW_DAMPERS:
@@ -187,8 +198,9 @@ def assemble(fidelity: str, contact: str, creep_law: str, strategy: str, lag: bo
         secondary_stage(loco, bogie, frame, carbody, wheelsets, x_bogie, data, geo, strategy, lag, yaw_damper, layout)
     loco.options["layout"] = layout
     loco.options["flange_clearance"] = table.flange_clearance()
-    if max_step is not None:
-        loco.options["max_step"] = max_step
+    loco.options["method"] = method
+    if fastest_rate is not None:
+        loco.options["fastest_rate"] = fastest_rate
     return loco
 
 
