@@ -120,8 +120,10 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
     ckpt = Path(checkpoint) if checkpoint else None
     if ckpt and ckpt.exists():
         saved = np.load(ckpt)
-        if saved["n_samples"] != n_samples or not np.array_equal(saved["p"], p):
-            raise ValueError(f"checkpoint {ckpt} belongs to another run (different length or parameters)")
+        if (saved["n_samples"] != n_samples or not np.array_equal(saved["p"], p)
+                or "method" not in saved.files or str(saved["method"]) != model.method.name):
+            raise ValueError(f"checkpoint {ckpt} belongs to another run (different length, parameters or "
+                             f"integration method)")
         start, xz, filled = int(saved["next"]), saved["xz"], int(saved["filled"])
         rec_xz[:, :filled], rec_y[:, :filled] = saved["XZ"], saved["Y"]
     bar = _progress(progress, n_samples, start)
@@ -161,7 +163,7 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
         xz = XZ[:, take - 1]
         k += take
         if ckpt:
-            _save_checkpoint(ckpt, n_samples=n_samples, p=p, next=k, xz=xz, filled=filled,
+            _save_checkpoint(ckpt, n_samples=n_samples, p=p, method=model.method.name, next=k, xz=xz, filled=filled,
                              XZ=rec_xz[:, :filled], Y=rec_y[:, :filled])
         bar.update(take)
     bar.close()

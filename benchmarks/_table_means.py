@@ -1,4 +1,4 @@
-"""The five-track mean improvements of the Tables 3 and 4 comparisons under two ways of
+"""The five-track mean improvements of the Tables 3 and 4 comparisons under several ways of
 stepping a model, for the benchmarks that weigh speed against the study's numbers."""
 from __future__ import annotations
 

@@ -41,10 +41,20 @@ def stepping(method, rule: bool):
     return set_up
 
 
+def speeds_one_bit_apart(below: int, above: int) -> list[float]:
+    """SPEED and the ``below`` and ``above`` floating-point numbers next to it."""
+    speeds = [SPEED]
+    for _ in range(below):
+        speeds.insert(0, float(np.nextafter(speeds[0], 0.0)))
+    for _ in range(above):
+        speeds.append(float(np.nextafter(speeds[-1], 1e3)))
+    return speeds
+
+
 def main() -> None:
     model = locomotive("full", contact="worn-0.40", jit=False)
-    values = np.linalg.eigvals(system_matrices(model, u=model.inputs({"motion.V": SPEED}))[0])
-    fastest = values[np.argmax(np.abs(values))]
+    eigenvalues = np.linalg.eigvals(system_matrices(model, u=model.inputs({"motion.V": SPEED}))[0])
+    fastest = eigenvalues[np.argmax(np.abs(eigenvalues))]
     for method, h in ((RK4, 0.5e-3), (RK3, 0.5e-3), (RK4, 1e-3)):
         z = fastest * h
         print(f"(1) fastest mode s = {fastest.real:.0f} {fastest.imag:+.0f}j 1/s, {method.name} h = {h * 1e3:g} ms: "
@@ -58,7 +68,7 @@ def main() -> None:
     p = accelerating.params({"yaw_damper.level": 3.0})
     print("(3) Accelerating 300 % on worn-0.40, max. moving r.m.s. of the body acceleration (m/s^2), 20 runs:")
     for name, method, substeps in (("RK4 0.5 ms", RK4, 1), ("RK3 0.5 ms", RK3, 1), ("RK4 1/6 ms", RK4, 6)):
-        stepping(method, True)(accelerating)
+        accelerating.method = method
         values = np.array([[evaluate_run(run_on_track(accelerating, track, speed, 3000.0, p=p,
                                                       substeps=substeps)).max_rms_body_acc
                             for speed in speeds_one_bit_apart(1, 2)] for track in tracks])
@@ -69,20 +79,11 @@ def main() -> None:
     print(f"(4) Tracking 100 % on 1:20, runs that hunt (max. moving r.m.s. of H above {HUNTING_H_KN:g} kN), "
           "eight speeds per track:")
     for name, method in (("RK4 0.5 ms", RK4), ("RK3 0.5 ms", RK3)):
-        stepping(method, True)(tracking)
+        tracking.method = method
         hunts = [sum(evaluate_run(run_on_track(tracking, track, speed, 3000.0)).max_rms_H_kN > HUNTING_H_KN
                      for speed in speeds_one_bit_apart(3, 4)) for track in tracks]
         print(f"    {name}: {hunts} per track, {sum(hunts)} of {8 * len(tracks)}")
 
-
-def speeds_one_bit_apart(below: int, above: int) -> list[float]:
-    """SPEED and the ``below`` and ``above`` floating-point numbers next to it."""
-    speeds = [SPEED]
-    for _ in range(below):
-        speeds.insert(0, float(np.nextafter(speeds[0], 0.0)))
-    for _ in range(above):
-        speeds.append(float(np.nextafter(speeds[-1], 1e3)))
-    return speeds
 
 if __name__ == "__main__":
     main()

@@ -145,7 +145,7 @@ def test_table_and_conicity_figures(tmp_path):
 
 
 def test_sample_period_is_configurable_and_checked(tmp_path):
-    """--sample-ms sets the controller sample period (= RK4 step) of a run; nonsense is refused."""
+    """--sample-ms sets the controller sample period of a run; nonsense is refused."""
     from analysis.cli import main
 
     out = tmp_path / "run.nc"

@@ -8,7 +8,7 @@ import pytest
 from analysis import linear
 from analysis.simulate import SimulationError, simulate, simulate_cvodes
 from models.core import Component, Equations, System
-from models.core.integrators import FASTEST_MODE_ANGLE, RK3, RK4, method as integration_method
+from models.core.integrators import RK3, RK4, SAFE_DAMPING_RATIO, ExplicitRK, integration_method
 from models.vehicles.examples import mass_chain
 
 M, K, C = 10.0, 1000.0, 2.0
@@ -62,15 +62,75 @@ def test_stability_function_is_the_truncated_exponential(method):
 
 
 @pytest.mark.parametrize("method", [RK4, RK3])
+def test_tableau_satisfies_the_order_conditions(method):
+    """Butcher's order conditions up to the method's order (Hairer, Norsett & Wanner I,
+    Table II.2.1), with c = A 1; the nonlinear ones (b c^2 = 1/3, ...) a linear test
+    problem cannot see.  RK3 is of order 3 only: b A A c = 1/24 fails (for three
+    stages b A A c = b_3 a_32 a_21 c_1 = 0)."""
+    A, b = method.matrices()
+    c = A.sum(axis=1)
+    conditions = {1: [(b.sum(), 1)], 2: [(b @ c, 1 / 2)], 3: [(b @ c**2, 1 / 3), (b @ A @ c, 1 / 6)],
+                  4: [(b @ c**3, 1 / 4), (b @ (c * (A @ c)), 1 / 8), (b @ A @ c**2, 1 / 12), (b @ A @ A @ c, 1 / 24)]}
+    for order in range(1, method.order + 1):
+        for value, exact in conditions[order]:
+            assert value == pytest.approx(exact, abs=1e-15), order
+    if method.order < 4:
+        assert b @ A @ A @ c != pytest.approx(1 / 24)
+
+
+def test_rk4_step_is_the_classical_formula_term_for_term():
+    """The tableau's RK4 builds the same expression graph as the textbook formula, so the
+    compiled step (and every number computed with it) is that of the hand-written method."""
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
+    f = ca.Function("f", [x, u], [ca.vertcat(x[1], -ca.sin(x[0]) + u * x[1] ** 2)])
+    h = 1e-3
+    k1 = f(x, u)
+    k2 = f(x + h / 2 * k1, u)
+    k3 = f(x + h / 2 * k2, u)
+    k4 = f(x + h * k3, u)
+    textbook = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    tableau = RK4.step(f, x, [u], h)
+    assert ca.Function("a", [x, u], [textbook]).serialize() == ca.Function("a", [x, u], [tableau]).serialize()
+
+
+@pytest.mark.parametrize("method", [RK4, RK3])
 def test_safe_step_is_stable_with_margin_on_the_fastest_modes(method):
-    """|R(z)| < 1 up to 1.3 safe_z on every ray from FASTEST_MODE_ANGLE (the Hertz contact
-    mode) to the negative real axis, and the margin is not wasteful (some ray ends below
-    1.5 safe_z)."""
-    angles = np.linspace(FASTEST_MODE_ANGLE, np.pi, 60)
-    radii = np.linspace(0.01, 1.3, 200) * method.safe_z
-    z = radii[None, :] * np.exp(1j * angles)[:, None]
-    assert np.abs(method.stability(z.ravel())).max() < 1
-    assert np.abs(method.stability(1.5 * method.safe_z * np.exp(1j * angles))).max() > 1
+    """|R(z)| <= 1 up to safe_z in the whole left half-plane, and < 1 up to 1.3 safe_z on
+    every ray from damping ratio SAFE_DAMPING_RATIO to the negative real axis; the margin
+    is not wasteful (some ray ends below 1.5 safe_z)."""
+    def worst(angles, scale):
+        radii = np.linspace(0.01, scale, 200) * method.safe_z
+        return np.abs(method.stability((radii[None, :] * np.exp(1j * angles)[:, None]).ravel())).max()
+
+    damped = np.linspace(np.pi / 2 + np.arcsin(SAFE_DAMPING_RATIO), np.pi, 60)
+    assert worst(np.linspace(np.pi / 2, np.pi, 60), 1.0) <= 1 + 1e-12
+    assert worst(damped, 1.3) < 1
+    assert np.abs(method.stability(1.5 * method.safe_z * np.exp(1j * damped))).max() > 1
+
+
+def test_a_tableau_must_be_explicit_and_consistent():
+    with pytest.raises(ValueError, match="stage i"):
+        ExplicitRK("bad", 2, ((2, (1, 1)),), (2, (1, 1)), safe_z=1.0)
+    with pytest.raises(ValueError, match="sum to 1"):
+        ExplicitRK("bad", 2, ((2, (1,)),), (2, (1, 2)), safe_z=1.0)
+
+
+def test_steppers_of_two_methods_are_apart():
+    """One model, two methods: two compiled steps (the kernel keys them by the method), and
+    RK3's state after a step differs from RK4's by its leading error, O(h^4)."""
+    model = oscillator()
+    x0 = model.states({"m1.y": 0.01})
+    xz0 = np.concatenate([x0, model.discrete_states()])
+    U = np.repeat(model.inputs()[:, None], 1, axis=1)
+    steps = {}
+    for method in (RK4, RK3):
+        model.method = method
+        steps[method.name] = model.stepper(1e-2)
+    assert steps["rk4"] is not steps["rk3"]
+    after = {name: step(xz0, U, model.params())[0][:, 0] for name, step in steps.items()}
+    assert 0 < np.abs(after["rk4"] - after["rk3"]).max() < 1e-7
+    model.method = "rk4"
+    assert model.stepper(1e-2) is steps["rk4"]
 
 
 def test_unknown_integration_method_names_the_choices():
@@ -228,6 +288,10 @@ def test_interrupted_run_resumes_from_its_checkpoint(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         simulate(model, 1.0, 1e-3, x0=x0, chunk=100, checkpoint=ckpt, check=interrupt)
     assert ckpt.exists()
+    model.method = RK3
+    with pytest.raises(ValueError, match="belongs to another run"):  # not under another method
+        simulate(model, 1.0, 1e-3, x0=x0, chunk=100, checkpoint=ckpt)
+    model.method = RK4
     resumed = simulate(model, 1.0, 1e-3, x0=x0, chunk=100, checkpoint=ckpt)
     assert np.array_equal(resumed["m1.y"].values, full["m1.y"].values)
     assert not ckpt.exists()
@@ -251,7 +315,6 @@ def test_inputs_are_held_over_each_sample():
     ds = simulate(model, 0.01, 1e-3, inputs={"mass.F": lambda t: np.floor(t / 1e-3 + 0.5)})
     k = np.arange(10)
     assert ds["mass.v"].values == pytest.approx(np.concatenate([[0], np.cumsum(k[:-1])]) * 1e-3 / 2.0)
-
 
 
 def test_a_model_declares_its_integration_method():

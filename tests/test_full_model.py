@@ -12,7 +12,7 @@ from analysis.stability import linear_critical_speed, system_matrices
 from models.components.bodies import GRAVITY
 from models.contact.hertz import hertz_approach
 from models.contact.hertz import STEEL_E, STEEL_NU
-from models.core.integrators import FASTEST_MODE_ANGLE, RK3, RK4
+from models.core.integrators import RK3, RK4, SAFE_DAMPING_RATIO
 from models.vehicles.full import MECHANICAL_DOF, fastest_rate
 from models.vehicles.locomotive import locomotive
 
@@ -138,8 +138,8 @@ def test_vertical_natural_frequencies(full):
 
 @pytest.mark.parametrize("contact, creep_law", [("worn-0.40", "polach"), ("s1002-60e1-1:40", "kalker")])
 def test_fastest_modes_are_where_the_step_rule_puts_them(contact, creep_law):
-    """The step rule assumes the fastest eigenvalues within |s| <= fastest_rate(V) and no
-    closer to the imaginary axis than FASTEST_MODE_ANGLE (the Hertz contact mode on 1:40);
+    """The step rule assumes the fastest eigenvalues within |s| <= fastest_rate(V) and of
+    damping ratio at least SAFE_DAMPING_RATIO (the Hertz contact mode on 1:40: 0.121);
     both hold at 50 (the lowest speed of ramp-downs), 80, 120 and 220 km/h, and on the
     fastest preset (1:40 with Kalker) the rate is not wasteful.  The model integrates with
     RK3: 1 ms samples get five sub-steps at 50 km/h (or when the run does not say its
@@ -153,8 +153,8 @@ def test_fastest_modes_are_where_the_step_rule_puts_them(contact, creep_law):
         if creep_law == "kalker":
             assert np.abs(values).max() >= 0.96 * rate
         fast = values[np.abs(values) > 0.5 * rate]
-        assert np.abs(np.angle(fast)).min() >= FASTEST_MODE_ANGLE - 1e-3
-    assert model.method is RK3 and model.flat.options["fastest_rate"] is fastest_rate
+        assert (-fast.real / np.abs(fast)).min() >= SAFE_DAMPING_RATIO
+    assert model.method is RK3 and model.stable_step(80 / 3.6) == RK3.safe_z / fastest_rate(80 / 3.6)
     assert [model.substeps(1e-3, 1, V) for V in (None, 50 / 3.6, 70 / 3.6, 80 / 3.6, 220 / 3.6)] == [5, 5, 4, 4, 2]
     assert model.substeps(1e-3, 4, 220 / 3.6) == 4
     assert model.stepper(1e-3, 1, 10) is model.stepper(1e-3, 2, 10)
@@ -226,8 +226,8 @@ def test_half_millisecond_substeps_are_accurate_at_220_kmh(method):
     """The sub-steps the rule gives at 220 km/h (0.5 ms) against RK4 at 1/6 ms: the r.m.s.
     of H and of the body acceleration of a Full-on track run agree to 1e-3 with either
     method (measured 1.4e-4 and 3e-5 with RK4, 4.7e-4 and 8e-5 with RK3), and the wheel
-    loads' standard deviation to 2 % (RK4 0.2 %; RK3 1.1 %: it damps the 405 Hz contact
-    mode more than it is)."""
+    loads' standard deviation to 2 % (RK4 0.2 %; RK3 1.1 %: it damps the 490 Hz contact
+    mode of 1:40 by 0.68 per step against the exact 0.83, RK4 by 0.78)."""
     from analysis.simulate import run_on_track, synthesized_track
     model = locomotive("full", contact="s1002-60e1-1:40")
     track = synthesized_track("erri-low", 300.0, 1)

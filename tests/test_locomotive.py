@@ -387,7 +387,7 @@ def test_a_ramp_refines_its_step_only_where_its_speed_needs_it():
     profile = SpeedProfile(250 / 3.6, deceleration=2.0, v_end=80 / 3.6)
     track = lateral_pulse(5e-3, at=20.0, length=1500.0)
     ds = run_on_track(model, track, profile, 1000.0)
-    steps = {key[3] for key in model.kernel.functions if key[:3] == ("step", "rk4", 1e-3)}
+    steps = {key[3] for key in model.kernel.functions if key[:3] == ("step", model.method, 1e-3)}
     assert ds.attrs["substeps"] == 2 and {1, 2} <= steps
     fine = simulate(model, float(ds.time[-1]) + 1e-3, 1e-3, 4, inputs=track_inputs(model, track, profile),
                     decimate=2, outputs=[])
@@ -414,6 +414,11 @@ def test_fastest_mode_within_the_step(contact, creep_law):
     if contact == "s1002-60e1-1:40":
         assert share.min() >= 0.9
     assert [model.substeps(1e-3, 1, v / 3.6) for v in (50.0, 100.0, 120.0, 220.0)] == [3, 2, 1, 1]
+
+
+def test_unknown_integrator_is_refused_by_name():
+    with pytest.raises(ValueError, match="'rk2'.*choose from"):
+        locomotive(contact="worn-0.40", jit=False, integrator="rk2")
 
 
 def test_a_models_step_rule_is_its_own():

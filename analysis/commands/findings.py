@@ -66,9 +66,12 @@ def findings() -> dict:
     return out
 
 
-#: the full model's series compliances that the lateral model does not have, made stiff
-#: (as stiff as its 0.5 ms RK4 sub-steps allow: rail on 1e9 N/m about 320 Hz)
+#: the full model's series compliances that the lateral model does not have, made stiff (as
+#: stiff as its 0.5 ms sub-steps allow with RK4: the rail on 1e9 N/m adds a mode of 520 Hz,
+#: s = -112 + 3280j at 220 km/h, beyond the rate and damping its RK3 step rule plans for, so
+#: the runs with it take RK4, STIFF_METHOD)
 STIFF_SERIES = {"rail.k_y": 1e9, "axlebox.k_bearing": 1e9}
+STIFF_METHOD = "rk4"
 
 
 def full_vs_lateral_ramp_down(lateral_kmh: float) -> dict:
@@ -81,12 +84,14 @@ def full_vs_lateral_ramp_down(lateral_kmh: float) -> dict:
     from models.vehicles.locomotive import locomotive
 
     full = locomotive("full", contact="worn-0.40")
+    stiff = locomotive("full", contact="worn-0.40", integrator=STIFF_METHOD)
     spin_held = tied_to_reference("lateral", {f"spin_hold_{path.split('.')[1]}": path for path in WHEELSETS},
                                   k_rot=(0, 1e7, 0), c_rot=(0, 1e4, 0))
     held = tied_to_reference("full", {"speed_hold": "carbody"}, k=(1e6, 0, 0), c=(2e6, 0, 0))
+    held.method = STIFF_METHOD
     return {"lateral": lateral_kmh, "lateral, spin held": critical_speed_run(spin_held).speed_kmh,
             "full": critical_speed_run(full).speed_kmh,
-            "full, rails and bearings stiff": critical_speed_run(full, full.params(STIFF_SERIES)).speed_kmh,
+            "full, rails and bearings stiff": critical_speed_run(stiff, stiff.params(STIFF_SERIES)).speed_kmh,
             "full, stiff, car body held": critical_speed_run(held, held.params(STIFF_SERIES)).speed_kmh}
 
 

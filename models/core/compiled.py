@@ -17,7 +17,7 @@ import numpy as np
 
 from . import codegen
 from .flat import FlatModel
-from .integrators import method as integration_method, sampled_step
+from .integrators import ExplicitRK, integration_method, sampled_step
 
 
 ARGS = ["x", "z", "u", "p"]
@@ -71,8 +71,7 @@ class CompiledModel:
         self.kernel = _KERNELS[key]
         self.jit = jit
         self.f, self.g, self.h = self.kernel.f, self.kernel.g, self.kernel.h
-        #: the integration method (the model's option ``method``, default RK4)
-        self.method = integration_method(flat.options.get("method", "rk4"))
+        self.method = flat.options.get("method", "rk4")
         #: the step rule (see :meth:`substeps`): :meth:`stable_step` if the model declares its
         #: fastest eigenvalue magnitude (option ``fastest_rate``); this model's own, so that
         #: setting it (None: no rule) leaves the shared flat model and every other model of
@@ -165,11 +164,24 @@ class CompiledModel:
         return tuple(np.asarray(m) for m in self.jacobians(*self._args(x, z, u, p)))
 
     # -- time stepping -------------------------------------------------------------------------
+    @property
+    def method(self) -> ExplicitRK:
+        """The integration method of the compiled step (the model's option ``method``,
+        default RK4); set it to an :class:`ExplicitRK` or a name ("rk4", "rk3")."""
+        return self._method
+
+    @method.setter
+    def method(self, value: ExplicitRK | str) -> None:
+        self._method = value if isinstance(value, ExplicitRK) else integration_method(value)
+
     def stable_step(self, min_speed: float | None = None) -> float:
         """The longest stable sub-step (s) for a run whose speed stays above ``min_speed``
         (m/s; None: the model's worst case): h = safe_z / |s|, the method's safe |s h| over
         the fastest eigenvalue magnitude the model declares (option ``fastest_rate``, 1/s)."""
-        return self.method.safe_z / self.flat.options["fastest_rate"](min_speed)
+        rate = self.flat.options.get("fastest_rate")
+        if rate is None:
+            raise ValueError(f"{self.name}: the model declares no fastest_rate, so it has no stable step")
+        return self.method.safe_z / rate(min_speed)
 
     def substeps(self, Ts: float, substeps: int = 1, min_speed: float | None = None) -> int:
         """The sub-steps per sample period: ``substeps``, or more if the model has a longest
@@ -192,7 +204,7 @@ class CompiledModel:
         :meth:`substeps` of :attr:`method`."""
         substeps = self.substeps(Ts, substeps, min_speed)
         native = self.native
-        key = ("step", self.method.name, float(Ts), int(substeps)) + (() if native else (int(chunk),))
+        key = ("step", self.method, float(Ts), int(substeps)) + (() if native else (int(chunk),))
         functions = self.kernel.functions
         if key not in functions:
             step = sampled_step(self.f, self.g, self.nx, self.nz, self.nu, self.np, Ts, substeps,

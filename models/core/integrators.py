@@ -25,11 +25,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-#: the least damped direction of the models' fastest eigenvalues (rad from the positive real
-#: axis): the full model's Hertz contact mode on s1002-60e1-1:40, s = -378 + 3090j (damping
-#: ratio 0.121, the least of the contact presets); the other fastest modes (creep damping,
-#: the free spin) are real
-FASTEST_MODE_ANGLE = float(np.angle(-378 + 3090j))
+#: the least damping ratio of the fastest modes a step rule plans for: the full model's Hertz
+#: contact mode on s1002-60e1-1:40, s = -378 + 3090j, has 0.121; the other fastest modes
+#: (creep damping, the free spin) are real
+SAFE_DAMPING_RATIO = 0.12
 
 
 @dataclass(frozen=True)
@@ -39,15 +38,24 @@ class ExplicitRK:
     (denominator, integer weights), so that the expressions carry exact constants.  The
     nodes c_i are not needed: within a sample the rhs does not depend on time (inputs held).
 
-    ``safe_z``: |s h| up to which the step is stable, with a margin of at least 1.3,
-    for every eigenvalue between FASTEST_MODE_ANGLE and the negative real axis (a test
-    checks it against the stability function)."""
+    ``safe_z``: |s h| up to which the step is stable for every eigenvalue in the left
+    half-plane, and with a margin of at least 1.3 for those of damping ratio at least
+    SAFE_DAMPING_RATIO (tests check both against the stability function)."""
 
     name: str
     order: int
     a: tuple[tuple[int, tuple[int, ...]], ...]
     b: tuple[int, tuple[int, ...]]
     safe_z: float
+
+    def __post_init__(self):
+        stages = len(self.a) + 1
+        rows = [len(weights) for _, weights in self.a]
+        if rows != list(range(1, stages)) or len(self.b[1]) != stages:
+            raise ValueError(f"{self.name}: stage i of an explicit tableau weighs the i stages before it, and b all "
+                             f"{stages}; got rows of {rows} and b of {len(self.b[1])}")
+        if any(not any(weights) for _, weights in self.a) or sum(self.b[1]) != self.b[0]:
+            raise ValueError(f"{self.name}: every row needs a weight and the weights b must sum to 1")
 
     def step(self, f: ca.Function, x, args: list, h: float):
         """One step of dx/dt = f(x, *args)."""
@@ -85,16 +93,17 @@ def _combination(row: tuple[int, tuple[int, ...]], k: list, h: float):
 
 
 #: classical Runge-Kutta: a21 = a32 = 1/2, a43 = 1, b = (1, 2, 2, 1) / 6; stable to |z| = 2.79
-#: on the negative real axis, 2.96 at FASTEST_MODE_ANGLE and no less than 2.62 between them
+#: on the negative real axis, 2.83 on the imaginary axis and no less than 2.62 (at 122 deg)
+#: in the left half-plane: margin 1.31 over safe_z
 RK4 = ExplicitRK("rk4", 4, ((2, (1,)), (2, (0, 1)), (1, (0, 0, 1))), (6, (1, 2, 2, 1)), safe_z=2.0)
 #: Kutta's third-order method: a21 = 1/2, a31 = -1, a32 = 2, b = (1, 4, 1) / 6; stable to
-#: |z| = 2.51 on the negative real axis and 2.21 at FASTEST_MODE_ANGLE, the least between them
-#: (sqrt(3) on the imaginary axis, which no model's fastest mode is near)
+#: |z| = 2.51 on the negative real axis, 2.21 at damping ratio 0.12, the least from there to
+#: the real axis (margin 1.38), and sqrt(3) on the imaginary axis (margin 1.08)
 RK3 = ExplicitRK("rk3", 3, ((2, (1,)), (1, (-1, 2))), (6, (1, 4, 1)), safe_z=1.6)
 METHODS = {method.name: method for method in (RK4, RK3)}
 
 
-def method(name: str) -> ExplicitRK:
+def integration_method(name: str) -> ExplicitRK:
     """The integration method called ``name``."""
     try:
         return METHODS[name]

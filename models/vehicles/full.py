@@ -39,25 +39,28 @@ forces, which depend on the speed V), the rail supports their wheel's static for
 reference position (x = 0) is the static equilibrium on ideal track at every speed,
 which the eigenvalue analysis and the track runs start from.
 
-Time step.  The fastest modes are the wheels on the rails through the Hertz stiffness
-(about 405 Hz, s = -380 +- 2540j 1/s, on worn-0.40 and 1:20; 490 Hz, -378 +- 3090j, on the
+Time step.  The fastest modes are the wheels on the rails through the Hertz stiffness (about
+405 Hz, s = -380 +- 2540j 1/s, on worn-0.40 and 1:20; 490 Hz, -378 +- 3090j, on the
 near-conformal 1:40, at every speed) and, at low speed, the creep damping between wheel and
-rail and of the wheelset spin (real eigenvalues ~ 1/V: on worn-0.40 -5900 1/s at 50 km/h
-and -2600 at 120 km/h, on 1:40 with Kalker, the fastest, -7600 and -3300), bounded by
-:func:`fastest_rate` on every preset.  The model integrates with Kutta's RK3 (:data:`METHOD`:
-three rhs evaluations per step against RK4's four), whose sub-step |s h| <= 1.6 is stable
-with a margin of 1.38 on both (:mod:`models.core.integrators`): 1 ms samples get two
-sub-steps above about 127 km/h, three above 82 km/h, four above 61 km/h and five below, and
-every analysis runs unchanged with its sample period.  At 220 km/h, 0.5 ms RK3 steps keep
-the r.m.s. of H and of the body acceleration of a track run within 1e-3 of 1/6 ms RK4 steps
-(a slow test in tests/test_full_model.py), give the five-track means of Tables 3 and 4
-within 1.7 points of 0.5 ms RK4 steps (a single run's H within 0.05 % median) and the
-Accelerating law's body acceleration, the most sensitive result, within its scatter
-(benchmarks/bench_full_step.py).  What RK3 resolves less well is the contact mode itself:
-it damps it by 0.73 per step against the exact 0.83 (RK4: 0.82), its frequency 5 % high, so
-the wheel loads' content above about 200 Hz is smoothed (their standard deviation on a run
-1 % lower); ``locomotive("full", integrator="rk4")`` keeps RK4, 1.25 x slower, for such
-studies.  The assembly (car body, bogies, secondary stage) is the lateral model's
+rail and of the wheelset spin (real eigenvalues ~ 1/V: on worn-0.40 -5900 1/s at 50 km/h and
+-2600 at 120 km/h, on 1:40 with Kalker, the fastest, -7600 and -3300), bounded by
+:func:`fastest_rate` on every preset.  The model integrates with Kutta's RK3
+(:data:`METHOD`: three rhs evaluations per step against RK4's four), whose sub-step |s h| <=
+1.6 is stable with a margin of at least 1.38 on both (:mod:`models.core.integrators`): 1 ms
+samples get two sub-steps above about 127 km/h, three above 82 km/h, four above 60 km/h and
+five below, and every analysis runs unchanged with its sample period.  At 220 km/h, 0.5 ms
+RK3 steps keep the r.m.s. of H and of the body acceleration of a track run within 1e-3 of
+1/6 ms RK4 steps (a slow test in tests/test_full_model.py), give the five-track means of
+Tables 3 and 4 within 1.7 points of 0.5 ms RK4 steps (a single run's H within 0.05 % median)
+and the Accelerating law's body acceleration, the most sensitive result, within its scatter
+(benchmarks/bench_full_step.py).  What RK3 resolves less well is the contact mode itself: it
+damps it by 0.73 per step against the exact 0.83 with its frequency 5 % high on worn-0.40
+(RK4: 0.82, 2.5 % low), by 0.68 with it 15 % high on 1:40 (RK4: 0.78, 5 % low), so the wheel
+loads' content above about 200 Hz is smoothed (their standard deviation on a 1:40 run 1 %
+lower); ``locomotive("full", integrator="rk4")`` keeps RK4, 1.25 x slower, for such studies.
+The rate covers the default parameters: a stiffer override (the findings' rails on 1e9 N/m
+add a mode of 520 Hz and damping ratio 0.03) needs RK4 or a check of its own.  The assembly
+(car body, bogies, secondary stage) is the lateral model's
 (:func:`models.vehicles.locomotive.assemble`); :func:`running_gear` is what differs.
 """
 from __future__ import annotations

@@ -33,7 +33,6 @@ from models.components.wheelset import MIN_SPEED, Wheelset
 from models.contact.polach import PolachParams
 from models.contact.presets import contact_table
 from models.core import System
-from models.core.integrators import method as integration_method
 from models.data import Entry, load
 
 FIDELITY_DOFS = {
@@ -132,7 +131,7 @@ def locomotive(fidelity: str = "lateral", contact: str = "worn-0.40", creep_law:
     flat = _flat(fidelity, contact, creep_law, strategy, tau63 > 0, yaw_damper, tuple(sorted(geometry.items())))
     model = flat.compile(jit=jit, defaults=values)
     if integrator is not None:
-        model.method = integration_method(integrator)
+        model.method = integrator
     return model
 
 
