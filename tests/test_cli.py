@@ -107,6 +107,7 @@ def test_critical_speed_short_ramp(tmp_path, capsys):
     (["--set", "primary.k_y"], "NAME=VALUE"),
     (["--set", "yaw_damper.level=2"], "--force-level"),
     (["--track", "missing.csv"], "missing.csv"),
+    (["--integrator", "euler"], "euler"),
 ])
 def test_bad_input_names_the_culprit(options, culprit, capsys):
     assert exit_code(["run", "--length-m", "300", *options]) != 0
@@ -154,3 +155,12 @@ def test_sample_period_is_configurable_and_checked(tmp_path):
     with xr.open_dataset(out, engine="h5netcdf") as ds:
         assert float(ds.attrs["Ts"]) == 2e-3
     assert main(["run", "--contact", "cone-0.2", "--length-m", "150", "--sample-ms", "-1"]) == 2
+
+
+def test_integrator_is_chosen_and_reported(capsys):
+    """--integrator picks the time-stepping method; the JSON names the one a run used."""
+    from analysis.cli import main
+
+    for options, method in (([], "rk4"), (["--integrator", "rk3"], "rk3")):
+        assert main(["run", "--contact", "cone-0.2", "--length-m", "150", "--json", *options]) == 0
+        assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["integrator"] == method

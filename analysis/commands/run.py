@@ -26,6 +26,7 @@ import numpy as np
 
 from models.components import KMH
 from models.control.laws import STRATEGIES
+from models.core.integrators import METHODS
 from models.vehicles.locomotive import FIDELITY_DOFS
 
 #: exit code of a run stopped by a derailment or a diverging state
@@ -36,7 +37,7 @@ OWN_OPTIONS = {"yaw_damper.level": "--force-level", "yaw_damper.tau63": "--tau-m
 
 # -- shared by the vehicle commands -------------------------------------------------------------
 def add_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
-    """--contact, --strategy, --force-level, --tau-ms, --fidelity, --sample-ms and --set."""
+    """--contact, --strategy, --force-level, --tau-ms, --fidelity, --sample-ms, --integrator and --set."""
     parser.add_argument("--contact", default="worn-0.40",
                         help="contact preset: s1002-60e1-1:40, s1002-60e1-1:20, worn-0.40, cone-<conicity> or "
                              "<preset>@<amplitude mm> (default worn-0.40)")
@@ -50,6 +51,9 @@ def add_vehicle_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sample-ms", type=float, default=1.0,
                         help="controller sample period in ms, divided into sub-steps by the model's step rule "
                              "(default 1; runs only)")
+    parser.add_argument("--integrator", choices=sorted(METHODS), default=None,
+                        help="time-stepping method (default: the model's own, rk4 for the lateral model, rk3 for "
+                             "the full one; runs only)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="overrides",
                         help="override a model parameter in SI (e.g. primary.k_y=4e6); repeatable")
 
@@ -88,13 +92,15 @@ def build_model(args: argparse.Namespace, contact: str | None = None):
         raise ValueError(f"--tau-ms {args.tau_ms:g}: must be a non-negative time constant in ms")
     return locomotive(args.fidelity, contact or args.contact, strategy=args.strategy,
                       force_level=args.force_level / 100.0, tau63=args.tau_ms * 1e-3,
-                      overrides=parse_overrides(args.overrides))
+                      overrides=parse_overrides(args.overrides), integrator=args.integrator)
 
 
-def vehicle_config(args: argparse.Namespace) -> dict:
-    """The vehicle options as reported in JSON and stored in NetCDF attributes."""
+def vehicle_config(args: argparse.Namespace, model) -> dict:
+    """The vehicle options of ``model`` (built from them) as reported in JSON and stored in
+    NetCDF attributes, with the integration method it steps with."""
     return {"contact": args.contact, "strategy": args.strategy, "force_level_pct": args.force_level,
-            "tau_ms": args.tau_ms, "fidelity": args.fidelity, "overrides": parse_overrides(args.overrides)}
+            "tau_ms": args.tau_ms, "fidelity": args.fidelity, "integrator": model.method.name,
+            "overrides": parse_overrides(args.overrides)}
 
 
 def parse_speeds(text: str) -> np.ndarray:
@@ -199,7 +205,7 @@ def run(args: argparse.Namespace) -> int:
     check_positive(args.length_m, "--length-m")
     model = build_model(args)
     track = make_track(args)
-    config = {**vehicle_config(args), "speed_kmh": args.speed_kmh, "length_m": args.length_m,
+    config = {**vehicle_config(args, model), "speed_kmh": args.speed_kmh, "length_m": args.length_m,
               "track": args.track, "seed": args.seed}
     try:
         ds = run_on_track(model, track, args.speed_kmh * KMH, args.length_m, Ts=sample_period(args),

@@ -104,7 +104,7 @@ def run_eig(args: argparse.Namespace) -> int:
         critical, unstable_from, reason = linear_critical_speed(model, speeds_kmh * KMH) / KMH, None, None
     except ValueError as err:
         critical, unstable_from, reason = math.nan, float(speeds_kmh[0]), str(err)
-    result = {**vehicle_config(args), "linear_contact": args.linear_contact, "model_contact": contact,
+    result = {**vehicle_config(args, model), "linear_contact": args.linear_contact, "model_contact": contact,
               "speeds_kmh": {"min": float(speeds_kmh[0]), "max": float(speeds_kmh[-1]), "count": len(speeds_kmh)},
               "linear_critical_speed_kmh": critical if math.isfinite(critical) else None,
               "unstable_from_kmh": unstable_from, "unstable_reason": reason,
@@ -147,7 +147,7 @@ def run_critical_speed(args: argparse.Namespace) -> int:
     model = build_model(args)
     ramp = {"v_start_kmh": args.v_start_kmh, "v_end_kmh": args.v_end_kmh, "deceleration": args.deceleration,
             "excitation_mm": args.excitation_mm}
-    config = {**vehicle_config(args), **ramp}
+    config = {**vehicle_config(args, model), **ramp}
     try:
         result = critical_speed_run(model, threshold=args.threshold_mm * 1e-3, window=args.window_s,
                                     v_start=args.v_start_kmh * KMH, v_end=args.v_end_kmh * KMH,
