@@ -193,8 +193,8 @@ def run_case(case: Mapping[str, Any]) -> dict[str, Any]:
     ``error`` (the message, "" when ok), the results (track: ``max_rms_H_kN``,
     ``max_rms_body_acc``, ``hunting_frequency_Hz``, ``worst_axlebox``; critical:
     ``critical_speed_kmh``, ``below_range``, ``above_range``,
-    ``critical_speed_kmh.<wheelset>``) and ``elapsed_s`` (wall time in the worker,
-    model build included)."""
+    ``critical_speed_kmh.<wheelset>``), the ``integrator`` the model stepped with and
+    ``elapsed_s`` (wall time in the worker, model build included)."""
     start = time.perf_counter()
     try:
         full = complete(case)
@@ -204,6 +204,7 @@ def run_case(case: Mapping[str, Any]) -> dict[str, Any]:
     record = {**full, "case_id": case_id(full), "status": "ok", "error": "", "code_version": code_version()}
     try:
         model = _structure_model(*structure_key(full))
+        record["integrator"] = model.method.name
         p = _parameter_vector(model, full)
         record.update((_track_results if full["kind"] == "track" else _critical_results)(model, p, full))
     except Exception as err:  # SimulationError (derailment, divergence), bad parameter, ...

@@ -99,6 +99,7 @@ def test_pool_sweep_writes_cases_dataset_and_csv(pool_sweep):
     assert csv.loc[case_id(TRACK), "max_rms_H_kN"] == pytest.approx(float(track.max_rms_H_kN), rel=1e-12)
     record = json.loads((out / "cases" / f"{case_id(TRACK)}.json").read_text())
     assert record["max_rms_H_kN"] == float(track.max_rms_H_kN)  # JSON round trip is exact
+    assert record["integrator"] == "rk4" and csv.loc[case_id(TRACK), "integrator"] == "rk4"
 
 
 def test_resume_computes_nothing(pool_sweep):
