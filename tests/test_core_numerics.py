@@ -115,10 +115,12 @@ def test_a_tableau_must_be_explicit_and_consistent():
         ExplicitRK("bad", 2, ((2, (1,)),), (2, (1, 2)), safe_z=1.0)
 
 
-def test_steppers_of_two_methods_are_apart():
-    """One model, two methods: two compiled steps (the kernel keys them by the method), and
-    RK3's state after a step differs from RK4's by its leading error, O(h^4)."""
-    model = oscillator()
+@pytest.mark.parametrize("jit", [True, False])
+def test_steppers_of_two_methods_are_apart(jit):
+    """One model, two methods: two steps, native or on the virtual machine (the kernel keys
+    them by the method), and RK3's state after a step differs from RK4's by its leading
+    error, O(h^4)."""
+    model = oscillator(jit=jit)
     x0 = model.states({"m1.y": 0.01})
     xz0 = np.concatenate([x0, model.discrete_states()])
     U = np.repeat(model.inputs()[:, None], 1, axis=1)
