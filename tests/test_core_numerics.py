@@ -329,3 +329,28 @@ def test_a_model_declares_its_integration_method():
     system.options["method"] = "euler"
     with pytest.raises(ValueError, match="'euler'"):
         system.flatten().compile()
+
+
+def test_a_compiled_step_is_found_again_without_building_it(tmp_path, monkeypatch):
+    """A second process (here: the kernels forgotten) finds the compiled step through the
+    on-disk index without building the CasADi step, and steps exactly as the first; another
+    method, sample period or sub-step count is another step, built anew."""
+    import models.core.compiled as compiled
+
+    monkeypatch.setenv("RAILSTAB_CACHE", str(tmp_path))
+    monkeypatch.setattr(compiled, "_KERNELS", {})
+    x0 = oscillator().states({"m1.y": 0.01})
+    first = simulate(oscillator(), 0.5, 1e-3, x0=x0)
+    assert len(list(tmp_path.glob("*.step.json"))) == 1
+    monkeypatch.setattr(compiled, "_KERNELS", {})
+    built = []
+    real = compiled.sampled_step
+    monkeypatch.setattr(compiled, "sampled_step", lambda *a, **k: built.append(k["method"].name) or real(*a, **k))
+    again = simulate(oscillator(), 0.5, 1e-3, x0=x0)
+    assert built == [] and np.array_equal(again["m1.y"].values, first["m1.y"].values)
+    model = oscillator()
+    model.method = RK3
+    simulate(model, 0.5, 1e-3, x0=x0)
+    simulate(model, 0.5, 2e-3, x0=x0)
+    simulate(model, 0.5, 1e-3, 2, x0=x0)
+    assert built == ["rk3"] * 3 and len(list(tmp_path.glob("*.step.json"))) == 4

@@ -10,6 +10,9 @@ machine, and a warning says so once.
 A time step compiles with its own driver loop (:func:`jit_stepper`): the step is applied
 n times in C, each state and every ``every``-th sample's outputs written straight into
 their columns of the results, so a chunk of any length costs one call and no copies.
+:func:`indexed_stepper` finds a compiled step again by what determines its code (the
+model's fingerprint, method, sample period, sub-steps and the generating sources), so a
+second process loads it without building the CasADi step first.
 ``-fno-semantic-interposition`` lets the compiler inline CasADi's small helpers
 (casadi_sq, casadi_fmax) that are global symbols; reassociation lets it vectorise and fuse
 the long sums of the rhs (results change at the level of rounding; the same build gives
@@ -19,12 +22,14 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
+import json
 import os
 import platform
 import shutil
 import subprocess
 import tempfile
 import warnings
+from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
 
@@ -80,11 +85,12 @@ def warn_no_compiler() -> None:
 class _NativeLibrary:
     """A compiled library of one CasADi Function, with the work arrays it needs."""
 
-    def __init__(self, fun: ca.Function, lib_path: Path):
-        self._name = fun.name()
+    def __init__(self, name: str, lib_path: Path, sz_iw: int, sz_w: int):
+        self._name = name
+        self.library = Path(lib_path)
         self._lib = ctypes.CDLL(str(lib_path))
-        self._iw = np.zeros(max(fun.sz_iw(), 1), dtype=np.int64)
-        self._w = np.zeros(max(fun.sz_w(), 1), dtype=np.float64)
+        self._iw = np.zeros(max(sz_iw, 1), dtype=np.int64)
+        self._w = np.zeros(max(sz_w, 1), dtype=np.float64)
 
     def name(self) -> str:
         return self._name
@@ -124,7 +130,7 @@ class NativeFunction(_NativeLibrary):
     each output comes back with n times its columns, the points side by side."""
 
     def __init__(self, fun: ca.Function, lib_path: Path):
-        super().__init__(fun, lib_path)
+        super().__init__(fun.name(), lib_path, fun.sz_iw(), fun.sz_w())
         self.in_shapes = [fun.size_in(i) for i in range(fun.n_in())]
         self.out_shapes = [fun.size_out(i) for i in range(fun.n_out())]
         for kind, sparsity, count in (("input", fun.sparsity_in, fun.n_in()), ("output", fun.sparsity_out, fun.n_out())):
@@ -221,11 +227,11 @@ class NativeStepper(_NativeLibrary):
     held over each sample): column k of XZ the state after sample k, column j of Y the
     outputs at sample j * every (the same states for any ``every``)."""
 
-    def __init__(self, step: ca.Function, lib_path: Path):
-        super().__init__(step, lib_path)
+    def __init__(self, lib_path: Path, name: str, nxz: int, nu: int, np: int, ny: int, sz_iw: int, sz_w: int):
+        super().__init__(name, lib_path, sz_iw, sz_w)
         self._run = self._entry("run", 5, n_counts=2)
-        self.nxz, self.nu, self.np = (step.size1_in(i) for i in range(3))
-        self.ny = step.size1_out(1)
+        self.nxz, self.nu, self.np, self.ny = nxz, nu, np, ny
+        self.sizes = {"name": name, "nxz": nxz, "nu": nu, "np": np, "ny": ny, "sz_iw": sz_iw, "sz_w": sz_w}
 
     def __call__(self, xz0, U, p, every: int = 1) -> tuple[np.ndarray, np.ndarray]:
         xz0 = np.ascontiguousarray(xz0, dtype=np.float64).ravel()
@@ -246,5 +252,35 @@ class NativeStepper(_NativeLibrary):
 def jit_stepper(step: ca.Function) -> NativeStepper:
     """``step`` (xz, u, p) -> (xz_next, y) with its C driver loop, compiled and cached (the
     caller checks for a C compiler first)."""
-    return NativeStepper(step, _compiled(step, _DRIVER, nu=step.size1_in(1), nxz=step.size1_in(0),
-                                         ny=step.size1_out(1)))
+    nxz, nu, np_, ny = step.size1_in(0), step.size1_in(1), step.size1_in(2), step.size1_out(1)
+    return NativeStepper(_compiled(step, _DRIVER, nu=nu, nxz=nxz, ny=ny), step.name(), nxz, nu, np_, ny,
+                         step.sz_iw(), step.sz_w())
+
+
+#: the sources that turn a model into its step's C code besides the model itself
+_STEP_SOURCES = ("codegen.py", "compiled.py", "integrators.py")
+
+
+def indexed_stepper(name: str, identity: str, build: Callable[[], ca.Function]) -> NativeStepper:
+    """The compiled step that ``identity`` determines (a text of all that goes into its C
+    code: the model's fingerprint, the method, the sample period and sub-steps; hashed with
+    the CasADi version, the flags, the processor and the sources of this package that
+    generate the code), found through an on-disk index without building the CasADi step
+    when an earlier process compiled it (building it costs 0.3-1 s); else ``build()``
+    compiled by :func:`jit_stepper` and indexed."""
+    here = Path(__file__).parent
+    sources = "".join((here / source).read_text() for source in _STEP_SOURCES)
+    key = hashlib.sha256("\n".join((ca.__version__, " ".join(FLAGS), cpu_identity(), sources, identity))
+                         .encode()).hexdigest()[:20]
+    index = cache_dir() / f"{name}_{key}.step.json"
+    if index.exists():
+        entry = json.loads(index.read_text())
+        library = cache_dir() / entry.pop("library")
+        if library.exists():
+            return NativeStepper(library, **entry)
+    stepper = jit_stepper(build())
+    entry = {"library": stepper.library.name, **stepper.sizes}
+    with tempfile.NamedTemporaryFile("w", dir=cache_dir(), suffix=".tmp", delete=False) as tmp:
+        json.dump(entry, tmp)
+    os.replace(tmp.name, index)  # atomic, like the libraries
+    return stepper

@@ -9,7 +9,7 @@ numeric argument, never a rebuild or a recompilation.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from functools import cached_property
 
 import casadi as ca
@@ -27,8 +27,9 @@ class Kernel:
     """The CasADi Functions of one model structure, with the steppers and Jacobians
     compiled from them (``functions``, keyed by what they were built for)."""
 
-    def __init__(self, flat: FlatModel):
+    def __init__(self, flat: FlatModel, fingerprint: str):
         self.flat = flat
+        self.fingerprint = fingerprint
         args = [flat.x, flat.z, flat.u, flat.p]
         self.f = ca.Function("f", args, [flat.xdot], ARGS, ["xdot"])
         self.g = ca.Function("g", args, [flat.z_next], ARGS, ["z_next"])
@@ -67,7 +68,7 @@ class CompiledModel:
         self._p0 = self._vector("p", defaults, flat.defaults("p"))  # default values, validated
         key = (flat.fingerprint(), jit)
         if key not in _KERNELS:
-            _KERNELS[key] = Kernel(flat)
+            _KERNELS[key] = Kernel(flat, key[0])
         self.kernel = _KERNELS[key]
         self.jit = jit
         self.f, self.g, self.h = self.kernel.f, self.kernel.g, self.kernel.h
@@ -152,7 +153,7 @@ class CompiledModel:
         if self.native:
             key = ("A",)
             if key not in self.kernel.functions:
-                self.kernel.functions[key] = self._native(self.kernel.state_jacobian)
+                self.kernel.functions[key] = self._native(lambda: codegen.jit(self.kernel.state_jacobian))
             return self.kernel.functions[key]
         key = ("A", int(n))
         if key not in self.kernel.functions:
@@ -207,14 +208,20 @@ class CompiledModel:
         key = ("step", self.method, float(Ts), int(substeps)) + (() if native else (int(chunk),))
         functions = self.kernel.functions
         if key not in functions:
-            step = sampled_step(self.f, self.g, self.nx, self.nz, self.nu, self.np, Ts, substeps,
-                                name=f"{_cname(self.name)}_step", outputs=self.h, method=self.method)
+            name = f"{_cname(self.name)}_step"
+
+            def build() -> ca.Function:
+                return sampled_step(self.f, self.g, self.nx, self.nz, self.nu, self.np, Ts, substeps, name=name,
+                                    outputs=self.h, method=self.method)
+
             if native:
-                functions[key] = self._native(step, codegen.jit_stepper)
+                # all that makes the step's code besides the sources codegen hashes with it
+                identity = "\n".join((self.kernel.fingerprint, repr(self.method), repr(float(Ts)), str(substeps), name))
+                functions[key] = self._native(lambda: codegen.indexed_stepper(name, identity, build))
             else:
                 if self.jit:
                     codegen.warn_no_compiler()
-                functions[key] = MappedStepper(step, chunk)
+                functions[key] = MappedStepper(build(), chunk)
         return functions[key]
 
     @property
@@ -222,10 +229,10 @@ class CompiledModel:
         """Whether this model runs as native code (``jit`` and a C compiler present)."""
         return self.jit and codegen.c_compiler() is not None
 
-    def _native(self, fun: ca.Function, build=codegen.jit):
-        """``fun`` built to native code by ``build`` (counted: tests check nothing rebuilds)."""
+    def _native(self, build: Callable[[], object]):
+        """A native Function or stepper made by ``build`` (counted: tests check nothing rebuilds)."""
         self.kernel.build_count += 1
-        return build(fun)
+        return build()
 
 
 def _cname(name: str) -> str:
