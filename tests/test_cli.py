@@ -157,10 +157,17 @@ def test_sample_period_is_configurable_and_checked(tmp_path):
     assert main(["run", "--contact", "cone-0.2", "--length-m", "150", "--sample-ms", "-1"]) == 2
 
 
-def test_integrator_is_chosen_and_reported(capsys):
-    """--integrator picks the time-stepping method; the JSON names the one a run used."""
+def test_integrator_is_chosen_and_reported(tmp_path, capsys):
+    """--integrator picks the time-stepping method: the JSON names it, the run's NetCDF
+    records the one it stepped with, and the two methods' runs differ."""
     from analysis.cli import main
 
+    runs = {}
     for options, method in (([], "rk4"), (["--integrator", "rk3"], "rk3")):
-        assert main(["run", "--contact", "cone-0.2", "--length-m", "150", "--json", *options]) == 0
+        out = tmp_path / f"{method}.nc"
+        assert main(["run", "--contact", "cone-0.2", "--length-m", "150", "--json", "--out", str(out), *options]) == 0
         assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["integrator"] == method
+        with xr.open_dataset(out, engine="h5netcdf") as ds:
+            assert ds.attrs["integrator"] == method
+            runs[method] = ds["front_bogie.ws1.y"].values
+    assert not np.array_equal(runs["rk4"], runs["rk3"])

@@ -333,24 +333,37 @@ def test_a_model_declares_its_integration_method():
 
 def test_a_compiled_step_is_found_again_without_building_it(tmp_path, monkeypatch):
     """A second process (here: the kernels forgotten) finds the compiled step through the
-    on-disk index without building the CasADi step, and steps exactly as the first; another
-    method, sample period or sub-step count is another step, built anew."""
+    on-disk index without building the CasADi step, and steps exactly as the first.  A model
+    of the same name but another structure, another method, sample period or sub-step
+    count is another step; an index that does not read back, or whose library is gone, is
+    built over."""
     import models.core.compiled as compiled
 
     monkeypatch.setenv("RAILSTAB_CACHE", str(tmp_path))
     monkeypatch.setattr(compiled, "_KERNELS", {})
     x0 = oscillator().states({"m1.y": 0.01})
     first = simulate(oscillator(), 0.5, 1e-3, x0=x0)
-    assert len(list(tmp_path.glob("*.step.json"))) == 1
-    monkeypatch.setattr(compiled, "_KERNELS", {})
+    (index,) = tmp_path.glob("*.step.json")
     built = []
     real = compiled.sampled_step
     monkeypatch.setattr(compiled, "sampled_step", lambda *a, **k: built.append(k["method"].name) or real(*a, **k))
-    again = simulate(oscillator(), 0.5, 1e-3, x0=x0)
-    assert built == [] and np.array_equal(again["m1.y"].values, first["m1.y"].values)
+
+    def again(model):
+        monkeypatch.setattr(compiled, "_KERNELS", {})
+        return simulate(model, 0.5, 1e-3, x0=x0)["m1.y"].values
+
+    assert np.array_equal(again(oscillator()), first["m1.y"].values) and built == []
+    bumped = mass_chain(1, mass=M, k=K, c=C, clearance=0.004).flatten().compile()
+    assert bumped.name == oscillator().name and not np.array_equal(again(bumped), first["m1.y"].values)
+    assert built == ["rk4"]
     model = oscillator()
     model.method = RK3
     simulate(model, 0.5, 1e-3, x0=x0)
     simulate(model, 0.5, 2e-3, x0=x0)
     simulate(model, 0.5, 1e-3, 2, x0=x0)
-    assert built == ["rk3"] * 3 and len(list(tmp_path.glob("*.step.json"))) == 4
+    assert built == ["rk4"] + ["rk3"] * 3 and len(list(tmp_path.glob("*.step.json"))) == 5
+    index.write_text("{not json")
+    assert np.array_equal(again(oscillator()), first["m1.y"].values) and built[-1:] == ["rk4"]
+    for library in tmp_path.glob("*_step_*.so"):
+        library.unlink()
+    assert np.array_equal(again(oscillator()), first["m1.y"].values) and built.count("rk4") == 3

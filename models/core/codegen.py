@@ -83,14 +83,26 @@ def warn_no_compiler() -> None:
 
 
 class _NativeLibrary:
-    """A compiled library of one CasADi Function, with the work arrays it needs."""
+    """A compiled library of one CasADi Function, with the work arrays it needs (their sizes
+    read from the library, CasADi's ``<name>_work``)."""
 
-    def __init__(self, name: str, lib_path: Path, sz_iw: int, sz_w: int):
+    def __init__(self, name: str, lib_path: Path):
         self._name = name
         self.library = Path(lib_path)
         self._lib = ctypes.CDLL(str(lib_path))
-        self._iw = np.zeros(max(sz_iw, 1), dtype=np.int64)
-        self._w = np.zeros(max(sz_w, 1), dtype=np.float64)
+        sizes = [ctypes.c_longlong() for _ in range(4)]  # casadi_int: sz_arg, sz_res, sz_iw, sz_w
+        work = getattr(self._lib, f"{name}_work")
+        work.argtypes = [ctypes.POINTER(ctypes.c_longlong)] * 4
+        work(*(ctypes.byref(s) for s in sizes))
+        self._iw = np.zeros(max(sizes[2].value, 1), dtype=np.int64)
+        self._w = np.zeros(max(sizes[3].value, 1), dtype=np.float64)
+
+    def _rows(self, kind: str, i: int) -> int:
+        """Rows of input or output ``i`` (``kind`` "in" or "out"), from its sparsity pattern."""
+        sparsity = getattr(self._lib, f"{self._name}_sparsity_{kind}")
+        sparsity.restype = ctypes.POINTER(ctypes.c_longlong)
+        sparsity.argtypes = [ctypes.c_longlong]
+        return int(sparsity(i)[0])
 
     def name(self) -> str:
         return self._name
@@ -130,7 +142,7 @@ class NativeFunction(_NativeLibrary):
     each output comes back with n times its columns, the points side by side."""
 
     def __init__(self, fun: ca.Function, lib_path: Path):
-        super().__init__(fun.name(), lib_path, fun.sz_iw(), fun.sz_w())
+        super().__init__(fun.name(), lib_path)
         self.in_shapes = [fun.size_in(i) for i in range(fun.n_in())]
         self.out_shapes = [fun.size_out(i) for i in range(fun.n_out())]
         for kind, sparsity, count in (("input", fun.sparsity_in, fun.n_in()), ("output", fun.sparsity_out, fun.n_out())):
@@ -227,11 +239,11 @@ class NativeStepper(_NativeLibrary):
     held over each sample): column k of XZ the state after sample k, column j of Y the
     outputs at sample j * every (the same states for any ``every``)."""
 
-    def __init__(self, lib_path: Path, name: str, nxz: int, nu: int, np: int, ny: int, sz_iw: int, sz_w: int):
-        super().__init__(name, lib_path, sz_iw, sz_w)
+    def __init__(self, lib_path: Path, name: str):
+        super().__init__(name, lib_path)
         self._run = self._entry("run", 5, n_counts=2)
-        self.nxz, self.nu, self.np, self.ny = nxz, nu, np, ny
-        self.sizes = {"name": name, "nxz": nxz, "nu": nu, "np": np, "ny": ny, "sz_iw": sz_iw, "sz_w": sz_w}
+        self.nxz, self.nu, self.np = (self._rows("in", i) for i in range(3))
+        self.ny = self._rows("out", 1)
 
     def __call__(self, xz0, U, p, every: int = 1) -> tuple[np.ndarray, np.ndarray]:
         xz0 = np.ascontiguousarray(xz0, dtype=np.float64).ravel()
@@ -252,35 +264,45 @@ class NativeStepper(_NativeLibrary):
 def jit_stepper(step: ca.Function) -> NativeStepper:
     """``step`` (xz, u, p) -> (xz_next, y) with its C driver loop, compiled and cached (the
     caller checks for a C compiler first)."""
-    nxz, nu, np_, ny = step.size1_in(0), step.size1_in(1), step.size1_in(2), step.size1_out(1)
-    return NativeStepper(_compiled(step, _DRIVER, nu=nu, nxz=nxz, ny=ny), step.name(), nxz, nu, np_, ny,
-                         step.sz_iw(), step.sz_w())
+    return NativeStepper(_compiled(step, _DRIVER, nu=step.size1_in(1), nxz=step.size1_in(0), ny=step.size1_out(1)),
+                         step.name())
 
 
-#: the sources that turn a model into its step's C code besides the model itself
-_STEP_SOURCES = ("codegen.py", "compiled.py", "integrators.py")
+#: the sources that turn a model into its step's C code besides the model itself, read once
+#: (a running process keeps the code it imported, whatever is edited on disk meanwhile)
+_STEP_SOURCES = hashlib.sha256("".join((Path(__file__).parent / source).read_text()
+                                       for source in ("codegen.py", "compiled.py", "flat.py", "integrators.py"))
+                               .encode()).hexdigest()
 
 
-def indexed_stepper(name: str, identity: str, build: Callable[[], ca.Function]) -> NativeStepper:
+def indexed_stepper(name: str, identity: str, build: Callable[[], ca.Function], sizes: dict[str, int]) -> NativeStepper:
     """The compiled step that ``identity`` determines (a text of all that goes into its C
     code: the model's fingerprint, the method, the sample period and sub-steps; hashed with
     the CasADi version, the flags, the processor and the sources of this package that
-    generate the code), found through an on-disk index without building the CasADi step
-    when an earlier process compiled it (building it costs 0.3-1 s); else ``build()``
-    compiled by :func:`jit_stepper` and indexed."""
-    here = Path(__file__).parent
-    sources = "".join((here / source).read_text() for source in _STEP_SOURCES)
-    key = hashlib.sha256("\n".join((ca.__version__, " ".join(FLAGS), cpu_identity(), sources, identity))
+    generate the code), found through an on-disk index of its library without building the
+    CasADi step when an earlier process compiled it (building it costs 0.3-1 s); else
+    ``build()`` compiled by :func:`jit_stepper` and indexed.  The library found must have
+    the ``sizes`` (attributes nxz, nu, np, ny); an index that does not read back or match is
+    built over."""
+    key = hashlib.sha256("\n".join((ca.__version__, " ".join(FLAGS), cpu_identity(), _STEP_SOURCES, identity))
                          .encode()).hexdigest()[:20]
     index = cache_dir() / f"{name}_{key}.step.json"
-    if index.exists():
-        entry = json.loads(index.read_text())
-        library = cache_dir() / entry.pop("library")
+    try:
+        library = cache_dir() / json.loads(index.read_text())["library"]
         if library.exists():
-            return NativeStepper(library, **entry)
+            stepper = NativeStepper(library, name)
+            if all(getattr(stepper, k) == v for k, v in sizes.items()):
+                return stepper
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        pass  # no index yet, or one that does not read back: build
     stepper = jit_stepper(build())
-    entry = {"library": stepper.library.name, **stepper.sizes}
-    with tempfile.NamedTemporaryFile("w", dir=cache_dir(), suffix=".tmp", delete=False) as tmp:
-        json.dump(entry, tmp)
-    os.replace(tmp.name, index)  # atomic, like the libraries
+    tmp = None
+    try:
+        with tempfile.NamedTemporaryFile("w", dir=cache_dir(), suffix=".tmp", delete=False) as handle:
+            tmp = Path(handle.name)
+            json.dump({"library": stepper.library.name}, handle)
+        os.replace(tmp, index)  # atomic, like the libraries
+    except OSError:
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)  # the index is a shortcut: a run never fails for it
     return stepper

@@ -203,21 +203,24 @@ class CompiledModel:
         With ``jit``: native code with a C loop over the samples, any n; on the virtual
         machine: the step mapped (``mapaccum``) over n = ``chunk`` samples.  Sub-steps:
         :meth:`substeps` of :attr:`method`."""
+        Ts = float(Ts)
         substeps = self.substeps(Ts, substeps, min_speed)
         native = self.native
-        key = ("step", self.method, float(Ts), int(substeps)) + (() if native else (int(chunk),))
+        key = ("step", self.method, Ts, int(substeps)) + (() if native else (int(chunk),))
         functions = self.kernel.functions
         if key not in functions:
             name = f"{_cname(self.name)}_step"
 
             def build() -> ca.Function:
-                return sampled_step(self.f, self.g, self.nx, self.nz, self.nu, self.np, Ts, substeps, name=name,
-                                    outputs=self.h, method=self.method)
+                kernel = self.kernel  # its Functions, which the fingerprint identifies
+                return sampled_step(kernel.f, kernel.g, self.nx, self.nz, self.nu, self.np, Ts, substeps, name=name,
+                                    outputs=kernel.h, method=self.method)
 
             if native:
                 # all that makes the step's code besides the sources codegen hashes with it
-                identity = "\n".join((self.kernel.fingerprint, repr(self.method), repr(float(Ts)), str(substeps), name))
-                functions[key] = self._native(lambda: codegen.indexed_stepper(name, identity, build))
+                identity = "\n".join((self.kernel.fingerprint, repr(self.method), repr(Ts), str(substeps), name))
+                sizes = {"nxz": self.nx + self.nz, "nu": self.nu, "np": self.np, "ny": self.ny}
+                functions[key] = self._native(lambda: codegen.indexed_stepper(name, identity, build, sizes))
             else:
                 if self.jit:
                     codegen.warn_no_compiler()
