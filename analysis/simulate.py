@@ -135,7 +135,7 @@ def simulate(model: CompiledModel, t_end: float, Ts: float = 5e-4, substeps: int
         held = np.minimum(times, (n_samples - 1) * Ts)  # the last chunk is padded with its last sample
         U = input_matrix(model, held, inputs)
         XZ, Y = model.stepper(Ts, substeps, chunk, min_speed=lowest(held))(xz, U, p, decimate)
-        Y = Y[out_rows]
+        Y = Y if outputs is None else Y[out_rows]
         take = min(chunk, n_samples - k)
         # a non-finite state stays non-finite: the last sample tells, the full scan locates it
         if not np.isfinite(XZ[:, take - 1]).all():

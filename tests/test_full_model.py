@@ -278,3 +278,21 @@ def test_ramp_down_critical_speed_close_to_lateral_with_stiff_series_compliances
     # held to the reference, the spin or the car body keeps the hunting wheelsets' traction-like creepage
     assert speeds["lateral, spin held"] > 1.1 * speeds["lateral"]
     assert speeds["full, stiff, car body held"] > 1.1 * speeds["full, rails and bearings stiff"]
+
+
+def test_the_stiff_series_of_the_findings_need_rk4():
+    """findings' rails and bearings on 1e9 N/m (STIFF_SERIES) add a mode beyond what the
+    step rule plans for: faster than fastest_rate and less damped than SAFE_DAMPING_RATIO
+    (s = -112 + 3280j at 220 km/h).  In the 0.5 ms sub-steps its |s h| lies past RK3's
+    safe_z but within RK4's, hence those runs take RK4 (STIFF_METHOD)."""
+    from analysis.commands.findings import STIFF_METHOD, STIFF_SERIES
+    from analysis.stability import system_matrices
+
+    model = locomotive("full", contact="worn-0.40", jit=False, integrator=STIFF_METHOD)
+    V = 220 / 3.6
+    values = np.linalg.eigvals(system_matrices(model, u=model.inputs({"motion.V": V}),
+                                               p=model.params(STIFF_SERIES))[0])
+    fastest = values[np.argmax(np.abs(values))]
+    assert abs(fastest) > fastest_rate(V) and -fastest.real / abs(fastest) < SAFE_DAMPING_RATIO
+    h = 1e-3 / model.substeps(1e-3, 1, V)
+    assert h == 0.5e-3 and RK3.safe_z < abs(fastest) * h < RK4.safe_z and model.method is RK4

@@ -12,6 +12,7 @@ held to the reference).  About a minute on one core.
 from __future__ import annotations
 
 import json
+from functools import cache
 
 import numpy as np
 
@@ -46,11 +47,13 @@ def findings() -> dict:
                                          "equivalent_conicity_3mm":
                                              linear_critical_speed(locomotive(contact="worn-0.40@3"), speeds) / KMH},
            "ramp_down": {"critical_speed_kmh": ramp.speed_kmh, "vanishing_speed_kmh": ramp.vanishing_speed / KMH}}
-    out["limit_cycle_mm"] = {f"{v:g} km/h": {f"from {a * 1e3:g} mm": limit_cycle_amplitude(worn, v * KMH, a) * 1e3
+    cycle = cache(limit_cycle_amplitude)  # Full-on at 200 km/h from 0.1 mm serves both sections
+    out["limit_cycle_mm"] = {f"{v:g} km/h": {f"from {a * 1e3:g} mm": cycle(worn, v * KMH, a) * 1e3
                                              for a in (1e-4, 8e-3)} for v in (150.0, 200.0, 240.0)}
     out["small_cycles_by_strategy_mm"] = {
-        strategy: {f"{v:g} km/h": limit_cycle_amplitude(model, v * KMH, 1e-4) * 1e3 for v in (120.0, 160.0, 200.0)}
-        for strategy, model in ((s, locomotive(contact="worn-0.40", strategy=s)) for s in ("full-on", "tracking", "accelerating"))}
+        strategy: {f"{v:g} km/h": cycle(model, v * KMH, 1e-4) * 1e3 for v in (120.0, 160.0, 200.0)}
+        for strategy, model in (("full-on", worn), *((s, locomotive(contact="worn-0.40", strategy=s))
+                                                     for s in ("tracking", "accelerating")))}
     linear = locomotive(contact="cone-0.15", creep_law="kalker", yaw_damper="viscous")
     v_lin = linear_critical_speed(linear, np.arange(20.0, 150.0, 1.0))
     ds = ramp_down(linear, v_start=1.03 * v_lin, v_end=0.97 * v_lin, deceleration=0.1, excitation=1e-4)
@@ -87,8 +90,7 @@ def full_vs_lateral_ramp_down(lateral_kmh: float) -> dict:
     stiff = locomotive("full", contact="worn-0.40", integrator=STIFF_METHOD)
     spin_held = tied_to_reference("lateral", {f"spin_hold_{path.split('.')[1]}": path for path in WHEELSETS},
                                   k_rot=(0, 1e7, 0), c_rot=(0, 1e4, 0))
-    held = tied_to_reference("full", {"speed_hold": "carbody"}, k=(1e6, 0, 0), c=(2e6, 0, 0))
-    held.method = STIFF_METHOD
+    held = tied_to_reference("full", {"speed_hold": "carbody"}, integrator=STIFF_METHOD, k=(1e6, 0, 0), c=(2e6, 0, 0))
     return {"lateral": lateral_kmh, "lateral, spin held": critical_speed_run(spin_held).speed_kmh,
             "full": critical_speed_run(full).speed_kmh,
             "full, rails and bearings stiff": critical_speed_run(stiff, stiff.params(STIFF_SERIES)).speed_kmh,
@@ -99,11 +101,11 @@ def full_vs_lateral_ramp_down(lateral_kmh: float) -> dict:
 WHEELSETS = ("front_bogie.ws1", "front_bogie.ws2", "rear_bogie.ws3", "rear_bogie.ws4")
 
 
-def tied_to_reference(fidelity: str, ties: dict[str, str], **spring):
+def tied_to_reference(fidelity: str, ties: dict[str, str], integrator: str | None = None, **spring):
     """The locomotive (worn-0.40) with bodies tied to the moving reference frame: ``ties``
     maps a spring-damper's name to the body (dotted path) it holds, ``spring`` its
-    coefficients (``k``, ``c``, ``k_rot``, ``c_rot`` of SpringDamper).  An edit of the
-    model, not a preset."""
+    coefficients (``k``, ``c``, ``k_rot``, ``c_rot`` of SpringDamper), ``integrator`` the
+    model's option ``method`` (None: its own).  An edit of the model, not a preset."""
     from models.components import SpringDamper
     from models.components.bodies import Ground
     from models.vehicles.locomotive import build
@@ -117,6 +119,8 @@ def tied_to_reference(fidelity: str, ties: dict[str, str], **spring):
         tie = loco.add(SpringDamper(name, **spring))
         loco.connect(tie.a, ground.port("frame"))
         loco.connect(tie.b, body.cog)
+    if integrator is not None:
+        loco.options["method"] = integrator
     return loco.flatten().compile()
 
 

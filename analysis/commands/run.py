@@ -95,12 +95,14 @@ def build_model(args: argparse.Namespace, contact: str | None = None):
                       overrides=parse_overrides(args.overrides), integrator=args.integrator)
 
 
-def vehicle_config(args: argparse.Namespace, model) -> dict:
-    """The vehicle options of ``model`` (built from them) as reported in JSON and stored in
-    NetCDF attributes, with the integration method it steps with."""
-    return {"contact": args.contact, "strategy": args.strategy, "force_level_pct": args.force_level,
-            "tau_ms": args.tau_ms, "fidelity": args.fidelity, "integrator": model.method.name,
-            "overrides": parse_overrides(args.overrides)}
+def vehicle_config(args: argparse.Namespace, stepped=None) -> dict:
+    """The vehicle options as reported in JSON and stored in NetCDF attributes; with the
+    model ``stepped`` (built from them and run in time), the integration method it steps with."""
+    config = {"contact": args.contact, "strategy": args.strategy, "force_level_pct": args.force_level,
+              "tau_ms": args.tau_ms, "fidelity": args.fidelity}
+    if stepped is not None:
+        config["integrator"] = stepped.method.name
+    return {**config, "overrides": parse_overrides(args.overrides)}
 
 
 def parse_speeds(text: str) -> np.ndarray:

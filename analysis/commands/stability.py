@@ -104,8 +104,7 @@ def run_eig(args: argparse.Namespace) -> int:
         critical, unstable_from, reason = linear_critical_speed(model, speeds_kmh * KMH) / KMH, None, None
     except ValueError as err:
         critical, unstable_from, reason = math.nan, float(speeds_kmh[0]), str(err)
-    config = {k: v for k, v in vehicle_config(args, model).items() if k != "integrator"}  # no time stepping
-    result = {**config, "linear_contact": args.linear_contact, "model_contact": contact,
+    result = {**vehicle_config(args), "linear_contact": args.linear_contact, "model_contact": contact,
               "speeds_kmh": {"min": float(speeds_kmh[0]), "max": float(speeds_kmh[-1]), "count": len(speeds_kmh)},
               "linear_critical_speed_kmh": critical if math.isfinite(critical) else None,
               "unstable_from_kmh": unstable_from, "unstable_reason": reason,
