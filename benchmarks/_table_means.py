@@ -2,10 +2,11 @@
 stepping a model, for the benchmarks that weigh speed against the study's numbers."""
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Mapping
 
 import numpy as np
+
+from _timing import timed
 
 from analysis.evaluate import evaluate_run, improvement
 from analysis.simulate import run_on_track, synthesized_track
@@ -19,6 +20,16 @@ COMPARISONS = [("worn-0.40", ("tracking", 1.0), ("full-on", 1.0)), ("worn-0.40",
                ("worn-0.40", ("accelerating", 3.0), ("full-on", 1.0)),
                ("s1002-60e1-1:40", ("tracking", 3.0), ("full-on", 1.0)),
                ("s1002-60e1-1:40", ("accelerating", 3.0), ("full-on", 1.0))]
+
+
+def stepping(method, Ts: float = 1e-3, rule: bool = True):
+    """A way of stepping for :func:`compare`: set the model to ``method`` with its step rule
+    (or one step per sample of ``Ts``, this model's rule only) and run at the sample period Ts."""
+    def set_up(model):
+        model.method = method
+        model.max_step = model.stable_step if rule else None
+        return {"Ts": Ts}
+    return set_up
 
 
 def compare(build: Callable[[str, str], object], ways: Mapping[str, Callable[[object], dict]]) -> None:
@@ -35,15 +46,14 @@ def compare(build: Callable[[str, str], object], ways: Mapping[str, Callable[[ob
             track = synthesized_track("erri-low", 3000.0, seed)
             for name, way in ways.items():
                 options = way(model)
-                start = time.perf_counter()
-                ds = run_on_track(model, track, SPEED, 3000.0, p=p, **options)
+                elapsed, ds = timed(lambda: run_on_track(model, track, SPEED, 3000.0, p=p, **options))
                 if seed > SEEDS[0]:
-                    clock[name][0] += time.perf_counter() - start
+                    clock[name][0] += elapsed
                     clock[name][1] += float(ds.time[-1])
                 result = evaluate_run(ds)
                 values[contact, strategy, level, seed, name] = (result.max_rms_H_kN, result.max_rms_body_acc)
     names = list(ways)
-    print("real-time factors of the track runs (seeds 2-5): "
+    print(f"real-time factors of the track runs (seeds {SEEDS[1]}-{SEEDS[-1]}): "
           + ", ".join(f"{n}: {clock[n][1] / clock[n][0]:.0f} x" for n in names))
     print("mean improvement over seeds 1-5, % (H, body acceleration): " + " | ".join(names))
     largest = {n: 0.0 for n in names[1:]}
