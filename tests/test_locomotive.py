@@ -491,3 +491,16 @@ def test_the_tracking_dampers_switch_by_eq1_from_the_vehicles_own_states_and_the
     on = accelerating.damper_on.values
     rates = np.count_nonzero(np.diff(on, axis=0), axis=0) / float(accelerating.time[-1])
     assert np.all((12 < rates) & (rates < 30))
+
+
+def test_tracking_raises_H_below_the_critical_speed():
+    """At 150 km/h on worn-0.40, where Tracking leaves no self-excited cycle, it still raises
+    H against Full-on (47 % over five tracks, `railstab findings`), filtered or not, while
+    the body acceleration falls, and H's dominant frequency rises (3.1-3.6 to 4.3-4.5 Hz):
+    the switching stiffens the bogie against the track (README).  One track here."""
+    from analysis.commands.findings import tracking_against_full_on
+
+    found = tracking_against_full_on(150 / 3.6, seeds=(1,))
+    assert found["H rise, %"][0] > 20 and found["H rise unfiltered, %"][0] > 20
+    assert found["body acceleration change, %"][0] < 0
+    assert found["H frequency, tracking, Hz"][0] > found["H frequency, full-on, Hz"][0] + 0.5

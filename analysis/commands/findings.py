@@ -63,10 +63,37 @@ def findings() -> dict:
         "contact.mu0 = 0.3": critical_speed_run(worn, worn.params({"contact.mu0": 0.3})).speed_kmh,
         **{f"mounts, {lvl:g} %": critical_speed_run(locomotive(yaw_damper="mr-mounts", force_level=lvl / 100)).speed_kmh
            for lvl in (100, 150, 300)}}
+    out["tracking_against_full_on_150_kmh"] = tracking_against_full_on(150 * KMH)
     out["full_vs_lateral_kmh"] = full_vs_lateral()
     out["high_conicity_band_kmh"] = high_conicity_band()
     out["full_vs_lateral_ramp_down_kmh"] = full_vs_lateral_ramp_down(ramp.speed_kmh)
     return out
+
+
+def tracking_against_full_on(speed: float, seeds=range(1, 6)) -> dict:
+    """Tracking at 100 % against Full-on on worn-0.40 at ``speed`` on the study's tracks
+    (ERRI low, 3000 m, ``seeds``): the rise of H and the change of the body acceleration
+    (% of Full-on's, mean and range over the tracks), the same for H unfiltered, and the
+    dominant frequency of H of either law (Hz, per track)."""
+    from analysis.evaluate import evaluate_run, improvement
+    from analysis.simulate import run_on_track, synthesized_track
+    from models.vehicles.locomotive import locomotive
+
+    runs = {strategy: [run_on_track(locomotive(contact="worn-0.40", strategy=strategy),
+                                    synthesized_track("erri-low", 3000.0, seed), speed, 3000.0) for seed in seeds]
+            for strategy in ("full-on", "tracking")}
+    evaluated = {(strategy, filtered): [evaluate_run(ds, filtered=filtered) for ds in runs[strategy]]
+                 for strategy in runs for filtered in (True, False)}
+
+    def change(quantity: str, filtered: bool = True) -> list[float]:
+        """-improvement: the change of Tracking against Full-on (%), mean, lowest, highest."""
+        values = [-improvement(getattr(f, quantity), getattr(t, quantity))
+                  for f, t in zip(evaluated["full-on", filtered], evaluated["tracking", filtered])]
+        return [float(np.mean(values)), float(np.min(values)), float(np.max(values))]
+
+    return {"H rise, %": change("max_rms_H_kN"), "body acceleration change, %": change("max_rms_body_acc"),
+            "H rise unfiltered, %": change("max_rms_H_kN", filtered=False),
+            **{f"H frequency, {s}, Hz": [round(e.hunting_frequency_Hz, 2) for e in evaluated[s, True]] for s in runs}}
 
 
 #: the full model's series compliances that the lateral model does not have, made stiff (as

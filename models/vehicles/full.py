@@ -57,7 +57,7 @@ and the Accelerating law's body acceleration, the most sensitive result, within 
 damps it by 0.73 per step against the exact 0.83 with its frequency 5 % high on worn-0.40
 (RK4: 0.82, 2.5 % low), by 0.68 with it 15 % high on 1:40 (RK4: 0.78, 5 % low), so the wheel
 loads' content above about 200 Hz is smoothed (their standard deviation on a 1:40 run 1 %
-lower); ``locomotive("full", integrator="rk4")`` keeps RK4, 1.25 x slower, for such studies.
+lower); ``locomotive("full", integrator="rk4")`` keeps RK4, 1.25-1.3 x slower, for such studies.
 The rate covers the default parameters: a stiffer override (the findings' rails on 1e9 N/m
 add a mode of 520 Hz and damping ratio 0.03) needs RK4 or a check of its own.  The assembly
 (car body, bogies, secondary stage) is the lateral model's
