@@ -164,7 +164,7 @@ def with_ranges(table: pd.DataFrame, digits: int = 1) -> pd.DataFrame:
     "mean (min to max)", in one column, and "k of n tracks" where some runs failed."""
     if "tracks" not in table:
         return table
-    out, everywhere = table.copy(), table.attrs.get("tracks", table["tracks"].max())
+    out, everywhere = table.copy(), table.attrs["tracks"]  # set by improvement_tables
     for tag in ("H", "acc"):
         out[f"{tag} ours %"] = [f"{m:.{digits}f} ({lo:.{digits}f} to {hi:.{digits}f}"
                                 + (f"; {k} of {everywhere} tracks)" if k < everywhere else ")")

@@ -63,11 +63,34 @@ def findings() -> dict:
         "contact.mu0 = 0.3": critical_speed_run(worn, worn.params({"contact.mu0": 0.3})).speed_kmh,
         **{f"mounts, {lvl:g} %": critical_speed_run(locomotive(yaw_damper="mr-mounts", force_level=lvl / 100)).speed_kmh
            for lvl in (100, 150, 300)}}
+    out["calibration_within_bands_kmh"] = calibration_within_bands(worn)
     out["tracking_against_full_on_150_kmh"] = tracking_against_full_on(150 * KMH)
     out["full_vs_lateral_kmh"] = full_vs_lateral()
     out["high_conicity_band_kmh"] = high_conicity_band()
     out["full_vs_lateral_ramp_down_kmh"] = full_vs_lateral_ramp_down(ramp.speed_kmh)
     return out
+
+
+#: unpublished values at the edges of their plausibility bands that raise Full-on at 100 %
+#: (README, Calibration): the yield force and gap-flow slope of the 1.4 A curve, then also the
+#: flexicoil shear and the body yaw inertia
+BAND_EDGES = {"yaw_damper.f_yield_on": 20e3, "yaw_damper.c_gap_on": 600e3,
+              "secondary.k_y": 0.8e6, "mass.carbody_Izz": 1.45e6}
+
+
+def calibration_within_bands(worn) -> dict:
+    """Ramp-down critical speeds of Full-on on worn-0.40 (the model ``worn``) with values of
+    BAND_EDGES: each alone at 100 %, the first two together and all four at 100 and 150 %."""
+    from analysis.critical_speed import critical_speed_run
+
+    def speed(values: dict, level: float) -> float:
+        return critical_speed_run(worn, worn.params({**values, "yaw_damper.level": level})).speed_kmh
+
+    names = list(BAND_EDGES)
+    together = {"yield and gap slope": names[:2], "and flexicoil and body yaw inertia": names}
+    return {**{f"{name} alone, 100 %": speed({name: BAND_EDGES[name]}, 1.0) for name in names},
+            **{f"{label}, {level * 100:.0f} %": speed({n: BAND_EDGES[n] for n in group}, level)
+               for label, group in together.items() for level in (1.0, 1.5)}}
 
 
 def tracking_against_full_on(speed: float, seeds=range(1, 6)) -> dict:
